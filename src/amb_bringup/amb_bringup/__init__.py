@@ -1,0 +1,1 @@
+"""The amb-hil command: design, offline simulation, graph runs, recording, reports."""

@@ -1,0 +1,1 @@
+"""Controller node of AMB HIL (thin rclpy adapter over amb_core)."""

@@ -1,0 +1,1 @@
+"""Numerical core of AMB HIL: magnetic-bearing physics, linear design, estimators, controllers, offline closed loop and metrics. Pure Python, no ROS import."""

@@ -1,0 +1,1 @@
+"""Estimator node of AMB HIL (thin rclpy adapter over amb_core)."""

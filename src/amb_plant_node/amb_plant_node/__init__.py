@@ -1,0 +1,1 @@
+"""Plant simulation node of AMB HIL (thin rclpy adapter over amb_core)."""
