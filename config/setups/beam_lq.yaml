@@ -1,0 +1,24 @@
+# LQ regulator and steady-state estimator designs of paper 000 §4, eqs. (23)-(24).
+# Every weight is a fraction of the rig's maxima: states (theta_0, thetadot_0[, i_max, i_max]),
+# inputs i_max (current amplifiers) or u_dc (voltage amplifier), outputs (theta_0[, i_max, i_max]).
+# Bryson's rule: Q_r = diag(1/(state_max)^2), R_r = diag(1/(input_max)^2).
+# The estimator uses process noise on every state (G = I): Q = diag(process_std^2),
+# R = diag(measurement_std^2).
+
+current2:            # (a) current control, no actuator model in the position loop, eq. (23)
+  configuration: current2
+  sample_time: 20.0e-6
+  regulator: {state_max: [0.6, 0.1], input_max: 0.3}
+  estimator: {process_std: [1.0, 1.0], measurement_std: [0.01]}
+
+current4:            # (b) current control, actuator model in the position loop, eq. (24)
+  configuration: current4
+  sample_time: 4.0e-6          # the paper needed 4 us for the discrete implementation of (b)
+  regulator: {state_max: [0.6, 0.1, 0.8, 0.8], input_max: 0.3}
+  estimator: {process_std: [1.0, 1.0, 100.0, 100.0], measurement_std: [0.01, 100.0, 100.0]}
+
+voltage:             # (c) voltage control: eq. (24) with u_dc in place of i_max for the input
+  configuration: voltage
+  sample_time: 20.0e-6
+  regulator: {state_max: [0.6, 0.1, 0.8, 0.8], input_max: 0.3}
+  estimator: {process_std: [1.0, 1.0, 100.0, 100.0], measurement_std: [0.01, 100.0, 100.0]}

@@ -1,0 +1,96 @@
+"""Linearised beam models of the three control configurations of paper 000, Appendix B.
+
+- current2 (a): current control, no actuator model: x = (theta, theta_dot), u = (di1, di2), y = theta.
+- current4 (b): current control with the current loop: x = (theta, theta_dot, di1, di2),
+  u = (di_r1, di_r2), y = (theta, di1, di2).
+- voltage  (c): voltage control: x as (b), u = (du1, du2), y as (b).
+
+All are Jacobians of the nonlinear models in `models.py` at the operating point (theta = 0,
+both coils at the bias current i0). For (b) and (c) the flux-state Jacobian is brought into
+current coordinates with di_k = (di/dPhi) dPhi_k + (di/dl) dl_k (eq. (13)); with ideal iron this
+gives the textbook form L di/dt = u - R i - k_u dl/dt with k_i, k_x, L, k_u of eqs. (7), (10).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..amplifier import AmplifierMode
+from .models import ANGLE_STATE_NAMES, AngleStateModel, FluxStateModel
+from .rig import BeamRig
+
+CONFIGURATIONS = ("current2", "current4", "voltage")
+CURRENT_STATE_NAMES = ANGLE_STATE_NAMES + ("current_1[A]", "current_2[A]")
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """dx/dt = A x + B u, y = C x in deviations from the operating point (x_op, u_op, y_op)."""
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    x_op: np.ndarray
+    u_op: np.ndarray
+    y_op: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+
+
+def amplifier_of(configuration: str) -> AmplifierMode:
+    return AmplifierMode.VOLTAGE if configuration == "voltage" else AmplifierMode.CURRENT
+
+
+def operating_command(rig: BeamRig, amplifier: AmplifierMode) -> np.ndarray:
+    """Command that holds both coils at i0 with the beam at rest at theta = 0.
+
+    The proportional current loop of §2.1.1 settles at i = K_c/(K_c + R) i_r, so its bias
+    reference carries that static error: i_r0 = i0 (K_c + R)/K_c. A voltage amplifier needs R i0.
+    """
+    i0, res = rig.bias_current, rig.coil_resistance
+    if amplifier is AmplifierMode.CURRENT:
+        value = i0 * (rig.current_loop_gain + res) / rig.current_loop_gain
+    elif amplifier is AmplifierMode.VOLTAGE:
+        value = res * i0
+    else:
+        value = i0
+    return np.array([value, value])
+
+
+def flux_state_linearization(rig: BeamRig, circuit, amplifier: AmplifierMode):
+    """(A, B, x_op, u_op) of the flux-state model at the operating point."""
+    model = FluxStateModel(rig, circuit, amplifier)
+    x_op = np.array(model.equilibrium(0.0, (rig.bias_current, rig.bias_current)))
+    u_op = operating_command(rig, amplifier)
+    A, B = model.jacobians(x_op, u_op)
+    return model, A, B, x_op, u_op
+
+
+def flux_to_current_coordinates(model: FluxStateModel, x_op) -> np.ndarray:
+    """T with (dtheta, dtheta_dot, di1, di2) = T (dtheta, dtheta_dot, dPhi1, dPhi2) at x_op."""
+    T = np.eye(4)
+    T[2:, :] = model.output_jacobian(x_op)[1:, :]
+    return T
+
+
+def design_model(rig: BeamRig, configuration: str, circuit) -> LinearModel:
+    i0 = rig.bias_current
+    if configuration == "current2":
+        model = AngleStateModel(rig, circuit)
+        u_op = np.array([i0, i0])
+        A, B = model.jacobians(np.zeros(2), u_op)
+        return LinearModel(A, B, model.output_jacobian(np.zeros(2)), np.zeros(2), u_op, np.zeros(1),
+                           ANGLE_STATE_NAMES, ("current_1[A]", "current_2[A]"), ("theta[rad]",))
+    if configuration not in CONFIGURATIONS:
+        raise ValueError(f"unknown configuration {configuration!r}")
+    amplifier = amplifier_of(configuration)
+    model, A_f, B_f, x_op, u_op = flux_state_linearization(rig, circuit, amplifier)
+    T = flux_to_current_coordinates(model, x_op)
+    T_inv = np.linalg.inv(T)
+    C = np.zeros((3, 4))
+    C[0, 0], C[1, 2], C[2, 3] = 1.0, 1.0, 1.0
+    unit = "[A]" if amplifier is AmplifierMode.CURRENT else "[V]"
+    inputs = ("current_ref_1" + unit, "current_ref_2" + unit) if unit == "[A]" else ("voltage_1[V]", "voltage_2[V]")
+    return LinearModel(T @ A_f @ T_inv, T @ B_f, C, np.array([0.0, 0.0, i0, i0]), u_op,
+                       np.array([0.0, i0, i0]), CURRENT_STATE_NAMES, inputs, FluxStateModel.output_names)

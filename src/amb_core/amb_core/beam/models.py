@@ -1,0 +1,152 @@
+"""Continuous-time nonlinear beam models with analytic Jacobians (paper 000 §2.1).
+
+`FluxStateModel` is the plant of the simulation and the process model of the EKFs of the
+configurations with actuator dynamics (current loop or voltage input): x = (theta, theta_dot,
+Phi1, Phi2). `AngleStateModel` is the process model of configuration (a), where the coil
+currents are inputs: x = (theta, theta_dot).
+
+Both take a magnetic circuit (saturating or ideal iron), so the "saturation" and "classical"
+EKFs and the plant share one set of equations. Inner loops are plain Python floats: these run
+once per RK4 stage in the plant, which is the hot path of every simulation.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..amplifier import AmplifierMode, limited_voltage, limited_voltage_slope
+from ..bh_curve import MU0
+from .rig import BeamRig
+
+FLUX_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]")
+ANGLE_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]")
+
+
+class FluxStateModel:
+    """x = (theta, theta_dot, Phi1, Phi2); u = coil current references [A] (current amplifier)
+    or coil voltages [V] (voltage amplifier); y = (theta, i1, i2).
+
+    theta_ddot = r (Phi2^2 - Phi1^2) / (mu0 S J)    eqs. (8), (11b)
+    Phi_k_dot  = (u_k - R i_k) / N                  eq. (12), u_k the amplifier output voltage
+    i_k        = i(Phi_k, l_k)                      eq. (13), l1 = l0 + r theta, l2 = l0 - r theta
+    """
+
+    state_names = FLUX_STATE_NAMES
+    output_names = ("theta[rad]", "current_1[A]", "current_2[A]")
+
+    def __init__(self, rig: BeamRig, circuit, amplifier: AmplifierMode):
+        if amplifier is AmplifierMode.IDEAL_CURRENT:
+            raise ValueError("an ideal current source leaves no flux dynamics: use AngleStateModel")
+        self.rig, self.circuit, self.amplifier = rig, circuit, amplifier
+        m = rig.magnet
+        self._torque_per_flux2 = rig.arm_length / (MU0 * m.pole_area * rig.inertia)
+        self._inv_turns = 1.0 / m.turns
+        self._kc = rig.current_loop_gain
+        self._udc = rig.dc_link_voltage
+        self._res = rig.coil_resistance
+
+    def coil_voltage(self, command: float, current: float) -> float:
+        """Voltage the amplifier puts on a coil for one command (eq. (11) limit included)."""
+        if self.amplifier is AmplifierMode.CURRENT:
+            return limited_voltage(self._kc * (command - current), self._udc)
+        return limited_voltage(command, self._udc)
+
+    def currents(self, x) -> tuple[float, float]:
+        l1, l2 = self.rig.gaps(x[0])
+        return self.circuit.current(x[2], l1), self.circuit.current(x[3], l2)
+
+    def derivative(self, x, u) -> list[float]:
+        theta, theta_dot, phi1, phi2 = x
+        l1, l2 = self.rig.gaps(theta)
+        i1 = self.circuit.current(phi1, l1)
+        i2 = self.circuit.current(phi2, l2)
+        v1 = self.coil_voltage(u[0], i1)
+        v2 = self.coil_voltage(u[1], i2)
+        return [theta_dot,
+                self._torque_per_flux2 * (phi2 * phi2 - phi1 * phi1),
+                (v1 - self._res * i1) * self._inv_turns,
+                (v2 - self._res * i2) * self._inv_turns]
+
+    def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        """(df/dx, df/du) at (x, u), analytic."""
+        theta, _, phi1, phi2 = x
+        r = self.rig.arm_length
+        l1, l2 = self.rig.gaps(theta)
+        A = np.zeros((4, 4))
+        B = np.zeros((4, 2))
+        A[0, 1] = 1.0
+        A[1, 2] = -2.0 * self._torque_per_flux2 * phi1
+        A[1, 3] = 2.0 * self._torque_per_flux2 * phi2
+        for k, (phi, gap, dl_dtheta) in enumerate(((phi1, l1, r), (phi2, l2, -r))):
+            i, di_dphi, di_dl = self.circuit.current_partials(phi, gap)
+            if self.amplifier is AmplifierMode.CURRENT:
+                slope = limited_voltage_slope(self._kc * (u[k] - i), self._udc)
+                dv_di, dv_du = -self._kc * slope, self._kc * slope
+            else:
+                dv_di, dv_du = 0.0, limited_voltage_slope(u[k], self._udc)
+            dphidot_di = (dv_di - self._res) * self._inv_turns
+            A[2 + k, 2 + k] = dphidot_di * di_dphi
+            A[2 + k, 0] = dphidot_di * di_dl * dl_dtheta
+            B[2 + k, k] = dv_du * self._inv_turns
+        return A, B
+
+    def output(self, x) -> np.ndarray:
+        i1, i2 = self.currents(x)
+        return np.array([x[0], i1, i2])
+
+    def output_jacobian(self, x) -> np.ndarray:
+        r = self.rig.arm_length
+        l1, l2 = self.rig.gaps(x[0])
+        _, d1_dphi, d1_dl = self.circuit.current_partials(x[2], l1)
+        _, d2_dphi, d2_dl = self.circuit.current_partials(x[3], l2)
+        return np.array([[1.0, 0.0, 0.0, 0.0],
+                         [d1_dl * r, 0.0, d1_dphi, 0.0],
+                         [-d2_dl * r, 0.0, 0.0, d2_dphi]])
+
+    def equilibrium(self, theta: float, currents: tuple[float, float]) -> list[float]:
+        """State at rest at angle theta with the given coil currents (eq. (3))."""
+        l1, l2 = self.rig.gaps(theta)
+        s = self.rig.magnet.pole_area
+        return [theta, 0.0, s * self.circuit.flux_density(currents[0], l1),
+                s * self.circuit.flux_density(currents[1], l2)]
+
+
+class AngleStateModel:
+    """x = (theta, theta_dot); u = coil currents (i1, i2) [A], realised exactly; y = theta.
+
+    theta_ddot = r S (B2(i2, l2)^2 - B1(i1, l1)^2) / (mu0 J)   eqs. (3), (4), (8)
+    """
+
+    state_names = ANGLE_STATE_NAMES
+    output_names = ("theta[rad]",)
+
+    def __init__(self, rig: BeamRig, circuit):
+        self.rig, self.circuit = rig, circuit
+        self._k = rig.arm_length * rig.magnet.pole_area / (MU0 * rig.inertia)
+
+    def fluxes(self, theta: float, u) -> tuple[float, float]:
+        l1, l2 = self.rig.gaps(theta)
+        s = self.rig.magnet.pole_area
+        return s * self.circuit.flux_density(u[0], l1), s * self.circuit.flux_density(u[1], l2)
+
+    def derivative(self, x, u) -> list[float]:
+        l1, l2 = self.rig.gaps(x[0])
+        b1 = self.circuit.flux_density(u[0], l1)
+        b2 = self.circuit.flux_density(u[1], l2)
+        return [x[1], self._k * (b2 * b2 - b1 * b1)]
+
+    def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        r = self.rig.arm_length
+        l1, l2 = self.rig.gaps(x[0])
+        b1, db1_di, db1_dl = self.circuit.flux_density_partials(u[0], l1)
+        b2, db2_di, db2_dl = self.circuit.flux_density_partials(u[1], l2)
+        A = np.array([[0.0, 1.0],
+                      [self._k * (-2.0 * b2 * db2_dl * r - 2.0 * b1 * db1_dl * r), 0.0]])
+        B = np.array([[0.0, 0.0],
+                      [-2.0 * self._k * b1 * db1_di, 2.0 * self._k * b2 * db2_di]])
+        return A, B
+
+    def output(self, x) -> np.ndarray:
+        return np.array([x[0]])
+
+    def output_jacobian(self, x) -> np.ndarray:
+        return np.array([[1.0, 0.0]])

@@ -1,0 +1,86 @@
+"""Balancing-beam rig parameters (paper 000, Appendix A, Table 1), read from config/rigs/*.yaml."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..bh_curve import BHCurve
+from ..config import ConfigError, Section, load_yaml
+from ..magnetics import Electromagnet, IdealIronCircuit, SaturatingCircuit, inductance
+
+
+@dataclass(frozen=True)
+class BeamRig:
+    """One beam on a pivot, a horseshoe electromagnet at each end at arm length r.
+
+    Coil 1 acts across the gap l0 + r*theta, coil 2 across l0 - r*theta, so positive net force
+    f = f2 - f1 turns the beam towards positive theta.
+    """
+    name: str
+    inertia: float                 # J [kg m^2]
+    arm_length: float              # r [m]
+    nominal_gap: float             # l0 [m]
+    touchdown_angle: float         # theta_0 [rad], stops at +-theta_0
+    max_rate: float                # thetadot_0 [rad/s], Bryson scale
+    touchdown_restitution: float   # 0 = inelastic stop
+    magnet: Electromagnet
+    bh: BHCurve
+    coil_resistance: float         # R [ohm]
+    bias_current: float            # i0 [A]
+    max_current: float             # i_max [A]
+    dc_link_voltage: float         # u_dc [V]
+    current_loop_bandwidth: float  # omega_bw [rad/s]
+    source: str = ""
+
+    def gaps(self, theta: float) -> tuple[float, float]:
+        """Air gaps (l1, l2) = (l0 + r theta, l0 - r theta)."""
+        d = self.arm_length * theta
+        return self.nominal_gap + d, self.nominal_gap - d
+
+    def circuit(self, saturating: bool):
+        return SaturatingCircuit(self.magnet, self.bh) if saturating else IdealIronCircuit(self.magnet)
+
+    @property
+    def current_loop_gain(self) -> float:
+        """K_c of the proportional current loop u = K_c (i_r - i): K_c = omega_bw * L with the
+        nominal inductance of eq. (10), so that K_c / L = omega_bw (paper 000 §2.1.1)."""
+        return self.current_loop_bandwidth * self.nominal_inductance
+
+    @property
+    def nominal_inductance(self) -> float:
+        """L = mu0 S N^2 / (2 l0), eq. (10) (ideal iron)."""
+        return inductance(IdealIronCircuit(self.magnet), self.bias_current, self.nominal_gap)
+
+
+def load_beam_rig(path: str | Path) -> BeamRig:
+    top = load_yaml(path)
+    kind = top.text("kind", choices={"balancing_beam"})
+    beam, mag, amp = top.section("beam"), top.section("magnet"), top.section("amplifier")
+    rig = BeamRig(
+        name=top.text("name"),
+        inertia=beam.number("inertia", positive=True),
+        arm_length=beam.number("arm_length", positive=True),
+        nominal_gap=mag.number("nominal_gap", positive=True),
+        touchdown_angle=beam.number("touchdown_angle", positive=True),
+        max_rate=beam.number("max_angular_rate", positive=True),
+        touchdown_restitution=beam.number("touchdown_restitution", nonnegative=True, default=0.0),
+        magnet=Electromagnet(turns=mag.number("turns", positive=True),
+                             pole_area=mag.number("pole_area", positive=True),
+                             iron_length=mag.number("iron_path_length", positive=True)),
+        bh=BHCurve.from_config(mag, "bh_curve"),
+        coil_resistance=mag.number("coil_resistance", positive=True),
+        bias_current=amp.number("bias_current", positive=True),
+        max_current=amp.number("max_current", positive=True),
+        dc_link_voltage=amp.number("dc_link_voltage", positive=True),
+        current_loop_bandwidth=amp.number("current_loop_bandwidth", positive=True),
+        source=str(path),
+    )
+    del kind
+    if rig.touchdown_restitution > 1.0:
+        raise ConfigError(path, "beam.touchdown_restitution", f"must be in [0, 1], got {rig.touchdown_restitution:g}")
+    if rig.arm_length * rig.touchdown_angle >= rig.nominal_gap:
+        raise ConfigError(path, "beam.touchdown_angle",
+                          "the stop must keep both air gaps open: arm_length * touchdown_angle < nominal_gap")
+    if rig.bias_current >= rig.max_current:
+        raise ConfigError(path, "amplifier.bias_current", "must be below amplifier.max_current")
+    return rig

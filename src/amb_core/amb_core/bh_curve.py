@@ -1,0 +1,91 @@
+"""Piecewise-linear BH saturation curve of the iron, paper 000 eq. (2): B = a_k + b_k * H.
+
+The curve is odd (B(-H) = -B(H)): a coil driven with reversed current magnetises the iron the
+other way, and the attractive force depends on B^2 only.
+
+Segment choice at a boundary is deterministic: a value exactly on the boundary between
+segments k and k+1 belongs to segment k+1 (segments are closed on the left). B is continuous
+there, its slope b_k jumps; Jacobians of models built on this curve use the slope of the
+segment chosen by this rule, so the same state always gives the same Jacobian.
+"""
+from __future__ import annotations
+
+from bisect import bisect_right
+from dataclasses import dataclass
+
+from .config import ConfigError, Section
+
+MU0 = 4e-7 * 3.141592653589793  # vacuum permeability [H/m]
+CONTINUITY_TOL_T = 1e-6         # allowed jump of B at a segment boundary [T]
+
+
+@dataclass(frozen=True)
+class BHSegment:
+    h_start: float   # field strength where the segment starts [A/m]
+    a: float         # intercept a_k [T]
+    b: float         # slope b_k [T m / A] (a permeability)
+
+    @property
+    def b_start(self) -> float:
+        return self.a + self.b * self.h_start
+
+
+class BHCurve:
+    """B(H) for H >= 0 as continuous linear segments; mirrored for H < 0."""
+
+    def __init__(self, segments: list[BHSegment]):
+        self.segments = tuple(segments)
+        self.h_starts = [s.h_start for s in self.segments]
+        self.b_starts = [s.b_start for s in self.segments]
+
+    def segment_index_for_b(self, b_abs: float) -> int:
+        """Index of the segment that holds |B| = b_abs (left-closed segments)."""
+        return bisect_right(self.b_starts, b_abs) - 1
+
+    def segment_for_b(self, b_abs: float) -> BHSegment:
+        return self.segments[self.segment_index_for_b(b_abs)]
+
+    def flux_density(self, h: float) -> float:
+        """eq. (2) for any sign of H."""
+        sign = -1.0 if h < 0.0 else 1.0
+        seg = self.segments[bisect_right(self.h_starts, abs(h)) - 1]
+        return sign * (seg.a + seg.b * abs(h))
+
+    def field_strength(self, b: float) -> float:
+        """Inverse of eq. (2): H for a given B (any sign)."""
+        sign = -1.0 if b < 0.0 else 1.0
+        seg = self.segment_for_b(abs(b))
+        return sign * (abs(b) - seg.a) / seg.b
+
+    @classmethod
+    def from_config(cls, section: Section, name: str = "bh_curve") -> "BHCurve":
+        """Read `name:` as a list of {h_start, a, b} and check it is a valid magnetisation curve."""
+        entries = section.sequence(name)
+        segments = []
+        for i, entry in enumerate(entries):
+            seg = Section(entry, section.file, f"{section.key(name)}[{i}]")
+            segments.append(BHSegment(seg.number("h_start", nonnegative=True), seg.number("a"),
+                                      seg.number("b", positive=True)))
+        return cls(validated_segments(segments, section.file, section.key(name)))
+
+
+def validated_segments(segments: list[BHSegment], file: str, key: str) -> list[BHSegment]:
+    """Reject curves that are not a physical, single-valued magnetisation curve."""
+    if not segments:
+        raise ConfigError(file, key, "needs at least one segment")
+    first = segments[0]
+    if first.h_start != 0.0:
+        raise ConfigError(file, f"{key}[0].h_start", f"the first segment must start at H = 0, got {first.h_start:g}")
+    if abs(first.a) > CONTINUITY_TOL_T:
+        raise ConfigError(file, f"{key}[0].a", f"the curve must pass through B = 0 at H = 0 (no remanence), got a = {first.a:g} T")
+    for k in range(1, len(segments)):
+        prev, seg = segments[k - 1], segments[k]
+        if seg.h_start <= prev.h_start:
+            raise ConfigError(file, f"{key}[{k}].h_start",
+                              f"segments must start at increasing H, {seg.h_start:g} <= {prev.h_start:g}")
+        b_prev = prev.a + prev.b * seg.h_start
+        if abs(b_prev - seg.b_start) > CONTINUITY_TOL_T:
+            raise ConfigError(file, f"{key}[{k}]",
+                              f"curve is discontinuous at H = {seg.h_start:g} A/m: "
+                              f"{b_prev:.6g} T from segment {k - 1}, {seg.b_start:.6g} T from segment {k}")
+    return segments

@@ -1,0 +1,133 @@
+"""Reading YAML configuration with errors that name the file, the key and the reason.
+
+Every config value enters the program through `Section`, so a missing key, a wrong type or a
+non-physical number is reported as one `ConfigError` line ("file: key: reason") at start,
+before anything is simulated or sent to an amplifier.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Iterable
+
+import yaml
+
+
+class ConfigError(Exception):
+    """A configuration problem: which file, which key (dotted path), and why."""
+
+    def __init__(self, file: str | Path, key: str, reason: str):
+        super().__init__(f"{file}: {key or '<top level>'}: {reason}")
+        self.file, self.key, self.reason = str(file), key, reason
+
+
+class Section:
+    """Read-only view of one mapping of a config file that validates what it hands out."""
+
+    def __init__(self, data: Any, file: str | Path, path: str = ""):
+        if not isinstance(data, dict):
+            raise ConfigError(file, path, f"expected a mapping, got {type(data).__name__}")
+        self.data, self.file, self.path = data, str(file), path
+
+    def key(self, name: str | int) -> str:
+        return f"{self.path}.{name}" if self.path else str(name)
+
+    def error(self, name: str, reason: str) -> ConfigError:
+        return ConfigError(self.file, self.key(name), reason)
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str) -> Any:
+        if name not in self.data:
+            raise self.error(name, "missing key")
+        return self.data[name]
+
+    def section(self, name: str) -> "Section":
+        return Section(self.raw(name), self.file, self.key(name))
+
+    def number(self, name: str, *, positive: bool = False, nonnegative: bool = False,
+               default: float | None = None) -> float:
+        if default is not None and name not in self.data:
+            return float(default)
+        return check_number(self.raw(name), self.error, name, positive=positive, nonnegative=nonnegative)
+
+    def integer(self, name: str, *, minimum: int | None = None, default: int | None = None) -> int:
+        if default is not None and name not in self.data:
+            return default
+        value = self.raw(name)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, f"expected an integer, got {value!r}")
+        if minimum is not None and value < minimum:
+            raise self.error(name, f"must be >= {minimum}, got {value}")
+        return value
+
+    def text(self, name: str, *, choices: Iterable[str] | None = None, default: str | None = None) -> str:
+        if default is not None and name not in self.data:
+            return default
+        value = self.raw(name)
+        if not isinstance(value, str):
+            raise self.error(name, f"expected a string, got {value!r}")
+        if choices is not None and value not in choices:
+            raise self.error(name, f"unknown value {value!r}; choose one of {', '.join(sorted(choices))}")
+        return value
+
+    def boolean(self, name: str, *, default: bool | None = None) -> bool:
+        if default is not None and name not in self.data:
+            return default
+        value = self.raw(name)
+        if not isinstance(value, bool):
+            raise self.error(name, f"expected true or false, got {value!r}")
+        return value
+
+    def sequence(self, name: str, *, min_length: int = 1) -> list:
+        value = self.raw(name)
+        if not isinstance(value, list):
+            raise self.error(name, f"expected a list, got {type(value).__name__}")
+        if len(value) < min_length:
+            raise self.error(name, f"expected at least {min_length} entries, got {len(value)}")
+        return value
+
+    def numbers(self, name: str, *, length: int | None = None, positive: bool = False) -> list[float]:
+        values = self.sequence(name)
+        if length is not None and len(values) != length:
+            raise self.error(name, f"expected {length} numbers, got {len(values)}")
+        return [check_number(v, lambda _n, r: self.error(f"{name}[{i}]", r), name, positive=positive)
+                for i, v in enumerate(values)]
+
+    def path_value(self, name: str) -> Path:
+        """A file path, relative to the config file that names it."""
+        value = Path(self.text(name))
+        return value if value.is_absolute() else (Path(self.file).parent / value)
+
+
+def check_number(value: Any, make_error, name: str, *, positive: bool = False,
+                 nonnegative: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise make_error(name, f"expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise make_error(name, f"must be finite, got {value}")
+    if positive and value <= 0.0:
+        raise make_error(name, f"must be positive, got {value:g}")
+    if nonnegative and value < 0.0:
+        raise make_error(name, f"must not be negative, got {value:g}")
+    return value
+
+
+def load_yaml(path: str | Path) -> Section:
+    """Parse a YAML file whose top level is a mapping."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(path, "", f"cannot read file ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else "YAML"
+        raise ConfigError(path, "", f"invalid YAML at {where}: {getattr(exc, 'problem', exc)}") from None
+    if data is None:
+        raise ConfigError(path, "", "file is empty")
+    return Section(data, path)

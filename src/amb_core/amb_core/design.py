@@ -1,0 +1,94 @@
+"""Linear design helpers: Bryson's rule, LQ regulator, steady-state Kalman estimator, ZOH
+discretisation and closed-loop analysis (paper 000 §3, Appendix B).
+
+Plain arrays in, plain arrays out; the Riccati equations are solved by python-control.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy.linalg import expm
+
+
+def bryson(maxima) -> np.ndarray:
+    """Bryson's rule: diag(1 / x_max^2)."""
+    m = np.asarray(maxima, dtype=float)
+    return np.diag(1.0 / (m * m))
+
+
+def lq_regulator(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous LQ state feedback u = -K x, eq. (22). Returns (K, eig(A - B K))."""
+    K, _, poles = control.lqr(A, B, Q, R)
+    return np.asarray(K), np.asarray(poles)
+
+
+def kalman_estimator(A, C, Q, R) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous steady-state Kalman gain with process noise on every state (G = I).
+    Returns (L, eig(A - L C))."""
+    L, _, poles = control.lqe(A, np.eye(A.shape[0]), C, Q, R)
+    return np.asarray(L), np.asarray(poles)
+
+
+def zoh(A, B, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretisation: one matrix exponential of [[A, B], [0, 0]] dt."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = expm(M * dt)
+    return E[:n, :n], E[:n, n:]
+
+
+def discrete_kalman_gain(Ad, C, Q, R, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Steady-state gain M of the filter form x[k|k] = x[k|k-1] + M (y[k] - C x[k|k-1]) for
+    continuous noise intensities Q, R sampled at dt (Q_d = Q dt, R_d = R / dt).
+    Returns (M, P_prior)."""
+    Qd, Rd = Q * dt, R / dt
+    _, P, _ = control.dlqe(Ad, np.eye(Ad.shape[0]), C, Qd, Rd)
+    P = np.asarray(P)
+    S = C @ P @ C.T + Rd
+    M = np.linalg.solve(S, C @ P).T  # P C^T S^-1 with S symmetric
+    return M, P
+
+
+def continuous_equivalent(z: np.ndarray, dt: float) -> np.ndarray:
+    """Map discrete eigenvalues to s = ln(z)/dt for comparison with continuous designs."""
+    return np.log(np.asarray(z, dtype=complex)) / dt
+
+
+def sorted_eigenvalues(values) -> np.ndarray:
+    """Eigenvalues sorted by real part, then imaginary part (stable order for reports)."""
+    v = np.asarray(values, dtype=complex)
+    return v[np.lexsort((v.imag, v.real))]
+
+
+def output_feedback_loop(Ap, Bp, Cp, Ad, Bd, Cd, K, L) -> np.ndarray:
+    """Continuous closed loop of a plant (Ap, Bp, Cp) with the observer-based controller
+    x_e' = Ad x_e + Bd u + L (y - Cd x_e), u = -K x_e designed on (Ad, Bd, Cd):
+    state (x_plant, x_estimate)."""
+    top = np.hstack([Ap, -Bp @ K])
+    bottom = np.hstack([L @ Cp, Ad - Bd @ K - L @ Cd])
+    return np.vstack([top, bottom])
+
+
+def sampled_output_feedback_loop(Ap_d, Bp_d, Cp, Ad, Bd, Cd, K, M) -> np.ndarray:
+    """Discrete closed loop, state (x_plant[k], x_estimate[k|k-1]), of the sampled plant with the
+    filter-form estimator x[k|k] = x[k|k-1] + M (y[k] - Cd x[k|k-1]), u[k] = -K x[k|k],
+    x[k+1|k] = Ad x[k|k] + Bd u[k]."""
+    n_e = Ad.shape[0]
+    I_MC = np.eye(n_e) - M @ Cd
+    u_from_plant = -K @ M @ Cp
+    u_from_est = -K @ I_MC
+    top = np.hstack([Ap_d + Bp_d @ u_from_plant, Bp_d @ u_from_est])
+    bottom = np.hstack([Ad @ M @ Cp + Bd @ u_from_plant, Ad @ I_MC + Bd @ u_from_est])
+    return np.vstack([top, bottom])
+
+
+@dataclass(frozen=True)
+class Stability:
+    max_real: float      # largest real part of the continuous(-equivalent) eigenvalues [1/s]
+
+    @property
+    def stable(self) -> bool:
+        return self.max_real < 0.0

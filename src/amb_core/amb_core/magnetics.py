@@ -1,0 +1,129 @@
+"""Magnetic circuit of one horseshoe electromagnet with its air gap, paper 000 eqs. (1)-(5), (9)-(10), (13).
+
+Two models share one interface so that every consumer (plant, linearisation, EKF) can run
+on either:
+- `SaturatingCircuit`: iron with the piecewise-linear BH curve of eq. (2),
+- `IdealIronCircuit`: infinite iron permeability (the classical model behind eq. (5)).
+
+Symbols: N turns, S pole area [m^2], l air gap (half the air path) [m], l_Fe iron path [m],
+i coil current [A], B air-gap flux density [T], Phi = B*S flux [Wb].
+Force of one electromagnet (two pole faces): f = S*B^2/mu0 = Phi^2/(mu0*S), eq. (4) and (11b).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .bh_curve import MU0, BHCurve
+
+
+@dataclass(frozen=True)
+class Electromagnet:
+    turns: float          # N
+    pole_area: float      # S_air [m^2]
+    iron_length: float    # l_Fe [m]
+
+
+def force_from_flux(phi: float, pole_area: float) -> float:
+    """Attractive force of one electromagnet [N], eq. (11b): Phi^2 / (mu0 S)."""
+    return phi * phi / (MU0 * pole_area)
+
+
+def dforce_dflux(phi: float, pole_area: float) -> float:
+    return 2.0 * phi / (MU0 * pole_area)
+
+
+class SaturatingCircuit:
+    """Iron path with the BH curve of eq. (2), air gap in series, eq. (1)."""
+
+    saturating = True
+
+    def __init__(self, magnet: Electromagnet, bh: BHCurve):
+        self.magnet, self.bh = magnet, bh
+
+    def _segment_for_mmf(self, mmf_abs: float, gap: float):
+        """Segment k whose eq. (3) solution lies in it: the total mmf of eq. (1) grows
+        monotonically with B, so compare against the mmf at each segment's start."""
+        m = self.magnet
+        segs = self.bh.segments
+        k = 0
+        for j in range(1, len(segs)):
+            s = segs[j]
+            mmf_start = s.h_start * m.iron_length + s.b_start * 2.0 * gap / MU0
+            if mmf_abs >= mmf_start:
+                k = j
+            else:
+                break
+        return segs[k]
+
+    def flux_density(self, current: float, gap: float) -> float:
+        """eq. (3): B from coil current and air gap."""
+        m = self.magnet
+        mmf = m.turns * current
+        sign = -1.0 if mmf < 0.0 else 1.0
+        s = self._segment_for_mmf(abs(mmf), gap)
+        return sign * MU0 * (m.iron_length * s.a + s.b * abs(mmf)) / (m.iron_length * MU0 + 2.0 * gap * s.b)
+
+    def flux_density_partials(self, current: float, gap: float) -> tuple[float, float, float]:
+        """(B, dB/di, dB/dl) of eq. (3) on the segment the operating point lies in."""
+        m = self.magnet
+        mmf = m.turns * current
+        sign = -1.0 if mmf < 0.0 else 1.0
+        s = self._segment_for_mmf(abs(mmf), gap)
+        den = m.iron_length * MU0 + 2.0 * gap * s.b
+        b = sign * MU0 * (m.iron_length * s.a + s.b * abs(mmf)) / den
+        return b, MU0 * s.b * m.turns / den, -2.0 * s.b * b / den
+
+    def current(self, phi: float, gap: float) -> float:
+        """eq. (13): coil current from flux and air gap."""
+        m = self.magnet
+        sign = -1.0 if phi < 0.0 else 1.0
+        b_abs = abs(phi) / m.pole_area
+        s = self.bh.segment_for_b(b_abs)
+        h_abs = (b_abs - s.a) / s.b
+        return sign * (h_abs * m.iron_length + b_abs * 2.0 * gap / MU0) / m.turns
+
+    def current_partials(self, phi: float, gap: float) -> tuple[float, float, float]:
+        """(i, di/dPhi, di/dl) of eq. (13)."""
+        m = self.magnet
+        s = self.bh.segment_for_b(abs(phi) / m.pole_area)
+        i = self.current(phi, gap)
+        di_dphi = (2.0 * gap / (MU0 * m.pole_area) + m.iron_length / (s.b * m.pole_area)) / m.turns
+        di_dl = 2.0 * phi / (MU0 * m.pole_area * m.turns)
+        return i, di_dphi, di_dl
+
+
+class IdealIronCircuit:
+    """Infinite iron permeability: B = mu0 N i / (2 l), the classical model of eq. (5)."""
+
+    saturating = False
+
+    def __init__(self, magnet: Electromagnet):
+        self.magnet = magnet
+
+    def flux_density(self, current: float, gap: float) -> float:
+        return MU0 * self.magnet.turns * current / (2.0 * gap)
+
+    def flux_density_partials(self, current: float, gap: float) -> tuple[float, float, float]:
+        b = self.flux_density(current, gap)
+        return b, MU0 * self.magnet.turns / (2.0 * gap), -b / gap
+
+    def current(self, phi: float, gap: float) -> float:
+        m = self.magnet
+        return phi * 2.0 * gap / (MU0 * m.pole_area * m.turns)
+
+    def current_partials(self, phi: float, gap: float) -> tuple[float, float, float]:
+        m = self.magnet
+        k = 2.0 / (MU0 * m.pole_area * m.turns)
+        return phi * gap * k, gap * k, phi * k
+
+
+def inductance(circuit, current: float, gap: float) -> float:
+    """Differential coil inductance L = d(psi)/di = N S dB/di [H], eq. (9); eq. (10) for ideal iron."""
+    _, db_di, _ = circuit.flux_density_partials(current, gap)
+    return circuit.magnet.turns * circuit.magnet.pole_area * db_di
+
+
+def motion_voltage_coefficient(circuit, current: float, gap: float) -> float:
+    """k_u = d(psi)/dl [V s/m], the motion-induced voltage per gap speed, eq. (9); eq. (10) for ideal iron."""
+    _, _, db_dl = circuit.flux_density_partials(current, gap)
+    return circuit.magnet.turns * circuit.magnet.pole_area * db_dl
