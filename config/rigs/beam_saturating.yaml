@@ -32,3 +32,4 @@ amplifier:
   max_current: 10.0          # i_max [A], Bryson's-rule scale
   dc_link_voltage: 150.0     # u_dc, limit of eq. (11) [V]
   current_loop_bandwidth: 2000.0   # omega_bw of the proportional current loop [rad/s]
+  unipolar: true             # asymmetric half-bridges: coil currents in [0, i_max], they cannot reverse

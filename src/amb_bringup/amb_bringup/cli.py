@@ -1,5 +1,94 @@
+"""The amb-hil command. Subcommands are thin: they parse arguments, call amb_core, print."""
+from __future__ import annotations
+
+import argparse
+import subprocess
 import sys
-def main(argv=None):
-    print("stub", argv or sys.argv[1:])
+from pathlib import Path
+
+from amb_core.config import ConfigError
+
+from .cli_paths import repo_root
+
+EXIT_CONFIG = 2
+
+
+
+
+def cmd_design(args) -> int:
+    from . import design_report
+    return design_report.main(args)
+
+
+def cmd_sim(args) -> int:
+    from . import sim_report
+    return sim_report.main(args)
+
+
+def cmd_demo(args) -> int:
+    from . import sim_report
+    root = repo_root()
+    args.scenario = [str(root / "config" / "scenarios" / "beam_demo.yaml")]
+    args.plot = args.plot or str(Path("runs") / "demo.png")
+    return sim_report.main(args)
+
+
+def cmd_reproduce(args) -> int:
+    from . import reproduction
+    return reproduction.main(args)
+
+
+def cmd_test(args) -> int:
+    root = repo_root()
+    cmd = [sys.executable, "-m", "pytest", str(root / "tests"), *args.pytest_args]
+    return subprocess.call(cmd, cwd=root)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="amb-hil", description="AMB HIL: design, simulate and test magnetic-bearing control.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser("design", help="LQ regulator and estimator of a setup: gains and closed-loop eigenvalues")
+    d.add_argument("--rig", required=True, help="rig file, e.g. config/rigs/beam_saturating.yaml")
+    d.add_argument("--setup", required=True, help="setup name in the setups file (current2, current4, voltage)")
+    d.add_argument("--setups", default=None, help="setups file (default: config/setups/beam_lq.yaml)")
+    d.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    d.set_defaults(func=cmd_design)
+
+    s = sub.add_parser("sim", help="offline closed-loop run of a scenario, with a metrics table")
+    s.add_argument("scenario", nargs="+", help="scenario file(s), e.g. config/scenarios/beam_current4.yaml")
+    s.add_argument("--estimator", action="append", help="run only this estimator (repeatable)")
+    s.add_argument("--plot", help="write a PNG of angle and coil currents over time")
+    s.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    s.set_defaults(func=cmd_sim)
+
+    m = sub.add_parser("demo", help="the beam lift-up of paper 000 §4: metrics table and runs/demo.png")
+    m.add_argument("--plot", help="PNG path (default runs/demo.png)")
+    m.set_defaults(func=cmd_demo, estimator=None, json=False)
+
+    r = sub.add_parser("reproduce", help="print our figures beside paper 000's (Table 2, lift-up minimum angles)")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=cmd_reproduce)
+
+    t = sub.add_parser("test", help="run the whole test suite (pytest); extra arguments go to pytest")
+    t.set_defaults(func=cmd_test)
+    return p
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["test"]:  # everything after `test` belongs to pytest, unparsed
+        return cmd_test(argparse.Namespace(pytest_args=argv[1:]))
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"amb-hil: error: {exc}", file=sys.stderr)
+        return EXIT_CONFIG
+    except KeyboardInterrupt:
+        print("amb-hil: interrupted", file=sys.stderr)
+        return 130
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -25,3 +25,12 @@ def limited_voltage(u_ref: float, u_dc: float) -> float:
 def limited_voltage_slope(u_ref: float, u_dc: float) -> float:
     """d u / d u_r of eq. (11) (left-closed rule at |u_r| = u_dc: the saturated slope)."""
     return 1.0 if -u_dc < u_ref < u_dc else SATURATED_SLOPE
+
+
+def limited_current_reference(i_ref: float, lowest: float, highest: float) -> float:
+    """Reference limiter of a current amplifier: references outside [lowest, highest] are clipped."""
+    return lowest if i_ref < lowest else highest if i_ref > highest else i_ref
+
+
+def current_reference_slope(i_ref: float, lowest: float, highest: float) -> float:
+    return 1.0 if lowest <= i_ref <= highest else 0.0

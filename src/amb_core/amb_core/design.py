@@ -5,8 +5,6 @@ Plain arrays in, plain arrays out; the Riccati equations are solved by python-co
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import control
 import numpy as np
 from scipy.linalg import expm
@@ -85,10 +83,12 @@ def sampled_output_feedback_loop(Ap_d, Bp_d, Cp, Ad, Bd, Cd, K, M) -> np.ndarray
     return np.vstack([top, bottom])
 
 
-@dataclass(frozen=True)
-class Stability:
-    max_real: float      # largest real part of the continuous(-equivalent) eigenvalues [1/s]
-
-    @property
-    def stable(self) -> bool:
-        return self.max_real < 0.0
+def steady_state_for_output(A, B, C_row, value: float) -> tuple[np.ndarray, np.ndarray]:
+    """Equilibrium (x, u) of dx/dt = A x + B u with C_row x = value, the smallest-norm u where
+    several inputs can hold it (both coils share the effort symmetrically)."""
+    n, m = B.shape
+    lhs = np.vstack([np.hstack([A, B]), np.hstack([np.atleast_2d(C_row), np.zeros((1, m))])])
+    rhs = np.zeros(n + 1)
+    rhs[-1] = value
+    sol = np.linalg.pinv(lhs) @ rhs
+    return sol[:n], sol[n:]

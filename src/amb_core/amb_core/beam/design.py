@@ -98,6 +98,7 @@ class BeamDesign:
     Ad: np.ndarray                  # ZOH model at the sample time
     Bd: np.ndarray
     M: np.ndarray                   # discrete filter-form estimator gain
+    P_prior: np.ndarray             # its steady-state prior covariance (design coordinates)
     checks: list[ClosedLoopCheck] = field(default_factory=list)
 
     @property
@@ -115,9 +116,9 @@ def design_beam(rig: BeamRig, setup: BeamSetup) -> BeamDesign:
     K, reg_poles = lin.lq_regulator(model.A, model.B, Qr, Rr)
     L, est_poles = lin.kalman_estimator(model.A, model.C, Q, R)
     Ad, Bd = lin.zoh(model.A, model.B, setup.sample_time)
-    M, _ = lin.discrete_kalman_gain(Ad, model.C, Q, R, setup.sample_time)
+    M, P_prior = lin.discrete_kalman_gain(Ad, model.C, Q, R, setup.sample_time)
     d = BeamDesign(rig, setup, model, Qr, Rr, Q, R, K, L, lin.sorted_eigenvalues(reg_poles),
-                   lin.sorted_eigenvalues(est_poles), Ad, Bd, M)
+                   lin.sorted_eigenvalues(est_poles), Ad, Bd, M, P_prior)
     d.checks.extend(closed_loop_checks(d))
     return d
 

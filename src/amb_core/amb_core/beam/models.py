@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..amplifier import AmplifierMode, limited_voltage, limited_voltage_slope
+from ..amplifier import (AmplifierMode, current_reference_slope, limited_current_reference, limited_voltage,
+                         limited_voltage_slope)
 from ..bh_curve import MU0
 from .rig import BeamRig
 
@@ -43,11 +44,13 @@ class FluxStateModel:
         self._kc = rig.current_loop_gain
         self._udc = rig.dc_link_voltage
         self._res = rig.coil_resistance
+        self._i_lo, self._i_hi = rig.current_range
 
     def coil_voltage(self, command: float, current: float) -> float:
         """Voltage the amplifier puts on a coil for one command (eq. (11) limit included)."""
         if self.amplifier is AmplifierMode.CURRENT:
-            return limited_voltage(self._kc * (command - current), self._udc)
+            i_ref = limited_current_reference(command, self._i_lo, self._i_hi)
+            return limited_voltage(self._kc * (i_ref - current), self._udc)
         return limited_voltage(command, self._udc)
 
     def currents(self, x) -> tuple[float, float]:
@@ -79,8 +82,10 @@ class FluxStateModel:
         for k, (phi, gap, dl_dtheta) in enumerate(((phi1, l1, r), (phi2, l2, -r))):
             i, di_dphi, di_dl = self.circuit.current_partials(phi, gap)
             if self.amplifier is AmplifierMode.CURRENT:
-                slope = limited_voltage_slope(self._kc * (u[k] - i), self._udc)
-                dv_di, dv_du = -self._kc * slope, self._kc * slope
+                i_ref = limited_current_reference(u[k], self._i_lo, self._i_hi)
+                slope = limited_voltage_slope(self._kc * (i_ref - i), self._udc)
+                dv_di = -self._kc * slope
+                dv_du = self._kc * slope * current_reference_slope(u[k], self._i_lo, self._i_hi)
             else:
                 dv_di, dv_du = 0.0, limited_voltage_slope(u[k], self._udc)
             dphidot_di = (dv_di - self._res) * self._inv_turns
@@ -111,7 +116,8 @@ class FluxStateModel:
 
 
 class AngleStateModel:
-    """x = (theta, theta_dot); u = coil currents (i1, i2) [A], realised exactly; y = theta.
+    """x = (theta, theta_dot); u = coil current references (i1, i2) [A], realised exactly within
+    the amplifier's current range; y = theta.
 
     theta_ddot = r S (B2(i2, l2)^2 - B1(i1, l1)^2) / (mu0 J)   eqs. (3), (4), (8)
     """
@@ -122,23 +128,33 @@ class AngleStateModel:
     def __init__(self, rig: BeamRig, circuit):
         self.rig, self.circuit = rig, circuit
         self._k = rig.arm_length * rig.magnet.pole_area / (MU0 * rig.inertia)
+        self._i_lo, self._i_hi = rig.current_range
+
+    def realised_currents(self, u) -> tuple[float, float]:
+        return (limited_current_reference(u[0], self._i_lo, self._i_hi),
+                limited_current_reference(u[1], self._i_lo, self._i_hi))
 
     def fluxes(self, theta: float, u) -> tuple[float, float]:
         l1, l2 = self.rig.gaps(theta)
+        i1, i2 = self.realised_currents(u)
         s = self.rig.magnet.pole_area
-        return s * self.circuit.flux_density(u[0], l1), s * self.circuit.flux_density(u[1], l2)
+        return s * self.circuit.flux_density(i1, l1), s * self.circuit.flux_density(i2, l2)
 
     def derivative(self, x, u) -> list[float]:
         l1, l2 = self.rig.gaps(x[0])
-        b1 = self.circuit.flux_density(u[0], l1)
-        b2 = self.circuit.flux_density(u[1], l2)
+        i1, i2 = self.realised_currents(u)
+        b1 = self.circuit.flux_density(i1, l1)
+        b2 = self.circuit.flux_density(i2, l2)
         return [x[1], self._k * (b2 * b2 - b1 * b1)]
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         r = self.rig.arm_length
         l1, l2 = self.rig.gaps(x[0])
-        b1, db1_di, db1_dl = self.circuit.flux_density_partials(u[0], l1)
-        b2, db2_di, db2_dl = self.circuit.flux_density_partials(u[1], l2)
+        i1, i2 = self.realised_currents(u)
+        b1, db1_di, db1_dl = self.circuit.flux_density_partials(i1, l1)
+        b2, db2_di, db2_dl = self.circuit.flux_density_partials(i2, l2)
+        db1_di *= current_reference_slope(u[0], self._i_lo, self._i_hi)
+        db2_di *= current_reference_slope(u[1], self._i_lo, self._i_hi)
         A = np.array([[0.0, 1.0],
                       [self._k * (-2.0 * b2 * db2_dl * r - 2.0 * b1 * db1_dl * r), 0.0]])
         B = np.array([[0.0, 0.0],

@@ -30,12 +30,18 @@ class BeamRig:
     max_current: float             # i_max [A]
     dc_link_voltage: float         # u_dc [V]
     current_loop_bandwidth: float  # omega_bw [rad/s]
+    unipolar: bool                 # coil currents cannot reverse (asymmetric half-bridge converters)
     source: str = ""
 
     def gaps(self, theta: float) -> tuple[float, float]:
         """Air gaps (l1, l2) = (l0 + r theta, l0 - r theta)."""
         d = self.arm_length * theta
         return self.nominal_gap + d, self.nominal_gap - d
+
+    @property
+    def current_range(self) -> tuple[float, float]:
+        """Coil currents the amplifiers can drive [A]."""
+        return (0.0 if self.unipolar else -self.max_current), self.max_current
 
     def circuit(self, saturating: bool):
         return SaturatingCircuit(self.magnet, self.bh) if saturating else IdealIronCircuit(self.magnet)
@@ -73,6 +79,7 @@ def load_beam_rig(path: str | Path) -> BeamRig:
         max_current=amp.number("max_current", positive=True),
         dc_link_voltage=amp.number("dc_link_voltage", positive=True),
         current_loop_bandwidth=amp.number("current_loop_bandwidth", positive=True),
+        unipolar=amp.boolean("unipolar"),
         source=str(path),
     )
     del kind

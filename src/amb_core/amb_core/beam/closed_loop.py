@@ -1,0 +1,101 @@
+"""Offline closed loop of the beam: the one place where plant, sensors, estimator and controller
+meet. Per sample k: read the sensors, estimate with the command of sample k-1, compute the
+command of sample k, hold it over [t_k, t_k+1) while the plant integrates.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..controllers import LQStateFeedback
+from .design import BeamDesign, design_beam, output_scales
+from .estimation import BeamEstimator
+from .linear import operating_command
+from .plant import BeamPlant
+from .scenario import BeamScenario
+
+
+@dataclass
+class BeamRun:
+    """Everything one run produced, one row per sample."""
+    scenario: BeamScenario
+    estimator: str
+    design: BeamDesign
+    time: np.ndarray
+    true_state: np.ndarray        # (theta, theta_dot, Phi1, Phi2)
+    true_currents: np.ndarray     # (i1, i2)
+    flux_density: np.ndarray      # (B1, B2)
+    voltage: np.ndarray           # mean applied coil voltage over the previous sample
+    measurement: np.ndarray       # what the estimator saw (theta[, i1, i2]) with noise
+    estimate: np.ndarray          # design-coordinate estimate
+    command: np.ndarray           # amplifier command of the sample
+    reference: np.ndarray         # angle reference [rad]
+    failure: str = ""             # why the run stopped early, if it did
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def true_design_state(self) -> np.ndarray:
+        n = self.estimate.shape[1]
+        full = np.column_stack([self.true_state[:, :2], self.true_currents])
+        return full[:, :n]
+
+
+def measurement_std(design: BeamDesign) -> np.ndarray:
+    """Sensor noise standard deviations: the estimator design's R (paper 000 eqs. (23)-(24))."""
+    c = design.setup.configuration
+    return np.array(design.setup.estimator_measurement_std) * output_scales(design.rig, c)
+
+
+def make_controller(design: BeamDesign, scenario: BeamScenario) -> LQStateFeedback:
+    m = design.model
+    offset = operating_command(design.rig, scenario.amplifier) - m.u_op
+    return LQStateFeedback(design.K, m.A, m.B, m.C, m.x_op, m.u_op, offset)
+
+
+def run_beam(scenario: BeamScenario, estimator_name: str, design: BeamDesign | None = None,
+             progress=None) -> BeamRun:
+    design = design or design_beam(scenario.rig, scenario.setup)
+    dt = scenario.setup.sample_time
+    n = scenario.steps + 1
+    plant = BeamPlant(scenario.rig, scenario.amplifier, dt, scenario.plant_substeps)
+    plant.reset(scenario.initial_angle)
+    controller = make_controller(design, scenario)
+    n_y = design.model.C.shape[0]
+    std = measurement_std(design) if scenario.measurement_noise else np.zeros(n_y)
+    noise = np.random.default_rng(scenario.seed).standard_normal((n, n_y)) * std
+
+    rec = {k: np.full((n, w), np.nan) for k, w in (("x", 4), ("i", 2), ("b", 2), ("v", 2), ("y", n_y),
+                                                   ("xh", design.model.A.shape[0]), ("u", 2), ("r", 1))}
+    pending = list(scenario.reference_steps)
+    estimator = None
+    u_prev = controller.command(design.model.x_op)
+    failure = ""
+    last = n
+    for k in range(n):
+        t = k * dt
+        while pending and pending[0].time <= t + 0.5 * dt:
+            controller.set_reference(pending.pop(0).angle)
+        s = plant.sample()
+        y = np.array([s.theta, *s.currents][:n_y]) + noise[k]
+        try:
+            if estimator is None:
+                estimator = BeamEstimator(estimator_name, design, scenario.amplifier, y)
+            est = estimator.step(y, u_prev)
+            u = controller.command(est.state)
+        except np.linalg.LinAlgError as exc:
+            failure, last = f"estimator failed at t = {t * 1e3:.3f} ms ({exc})", k
+            break
+        if not np.all(np.isfinite(u)) or not np.all(np.isfinite(est.state)):
+            failure, last = f"estimate or command not finite at t = {t * 1e3:.3f} ms", k
+            break
+        rec["x"][k], rec["i"][k], rec["b"][k], rec["v"][k] = plant.state, s.currents, s.flux_densities, s.voltages
+        rec["y"][k], rec["xh"][k], rec["u"][k], rec["r"][k] = y, est.state, u, controller.reference
+        plant.step(u)
+        u_prev = u
+        if progress is not None:
+            progress(k + 1, n)
+    keep = slice(0, last)
+    return BeamRun(scenario, estimator_name, design, np.arange(last) * dt, rec["x"][keep], rec["i"][keep],
+                   rec["b"][keep], rec["v"][keep], rec["y"][keep], rec["xh"][keep], rec["u"][keep],
+                   rec["r"][keep, 0], failure)

@@ -1,0 +1,83 @@
+"""The beam's estimators (paper 000 §2.2, §4): steady-state linearised Kalman filter and the EKF
+with the saturation model (eq. (4)) or the classical model (eq. (5)).
+
+Every estimator reports the state of its design's configuration in absolute SI units:
+(theta, theta_dot) for current2, (theta, theta_dot, i1, i2) for current4 and voltage, with the
+covariance in those coordinates. The EKFs of current4/voltage run on flux states internally
+(their currents follow from eq. (13)) and map state and covariance through the Jacobian.
+
+Discretisation of the EKF process, eq. (17): explicit Euler x+ = x + Ts f(x, u), so its exact
+Jacobian is F = I + Ts df/dx (first-order series expansion). Noise intensities of the design
+are sampled as Q_d = Q Ts, R_d = R / Ts, the same as for the steady-state filter.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..amplifier import AmplifierMode
+from ..estimators import Estimate, ExtendedKalmanFilter, SteadyStateKalmanFilter
+from .design import BeamDesign
+from .linear import amplifier_of, flux_to_current_coordinates, operating_command
+from .models import AngleStateModel, FluxStateModel
+
+ESTIMATORS = ("steady_state", "ekf_saturation", "ekf_classical")
+
+
+def design_input(design: BeamDesign, command: np.ndarray, amplifier: AmplifierMode) -> np.ndarray:
+    """Command sent to the amplifier -> input of the design model (differs only for current2 on a
+    proportional current loop, whose bias reference includes the loop's static error)."""
+    return np.asarray(command, float) - operating_command(design.rig, amplifier) + design.model.u_op
+
+
+class BeamEstimator:
+    """Adapter: measurement + previous amplifier command in, design-coordinate estimate out."""
+
+    def __init__(self, name: str, design: BeamDesign, amplifier: AmplifierMode, first_measurement):
+        self.name, self.design, self.amplifier = name, design, amplifier
+        self.state_names = design.model.state_names
+        m = design.model
+        dt = design.sample_time
+        x0 = m.x_op.copy()
+        x0[0] = float(first_measurement[0])
+        self._to_design = None
+        if name == "steady_state":
+            self.filter = SteadyStateKalmanFilter(design.Ad, design.Bd, m.C, design.M, m.x_op, m.u_op, m.y_op, x0)
+            self._input = lambda u: design_input(design, u, amplifier)
+            return
+        if name not in ESTIMATORS:
+            raise ValueError(f"unknown estimator {name!r}")
+        circuit = design.rig.circuit(saturating=(name == "ekf_saturation"))
+        if design.setup.configuration == "current2":
+            model = AngleStateModel(design.rig, circuit)
+            Q, P0 = design.Q, design.P_prior
+            self._input = lambda u: design_input(design, u, amplifier)
+        else:
+            model = FluxStateModel(design.rig, circuit, amplifier_of(design.setup.configuration))
+            x_flux_op = np.array(model.equilibrium(0.0, (design.rig.bias_current,) * 2))
+            T_inv = np.linalg.inv(flux_to_current_coordinates(model, x_flux_op))
+            Q, P0 = T_inv @ design.Q @ T_inv.T, T_inv @ design.P_prior @ T_inv.T
+            x0 = np.array(model.equilibrium(x0[0], (design.rig.bias_current,) * 2))
+            self._to_design = model
+            self._input = lambda u: np.asarray(u, float)
+        eye = np.eye(len(model.state_names))
+
+        def propagate(x, u):
+            A, _ = model.jacobians(x, u)
+            return x + dt * np.asarray(model.derivative(x, u)), eye + dt * A
+
+        def observe(x):
+            return model.output(x), model.output_jacobian(x)
+
+        self.filter = ExtendedKalmanFilter(propagate, observe, Q * dt, design.R / dt, x0, P0)
+
+    def step(self, measurement, previous_command) -> Estimate:
+        est = self.filter.step(np.asarray(measurement, float), self._input(previous_command))
+        if self._to_design is None:
+            return est
+        # flux states -> (theta, theta_dot, i1, i2): y rows of the model are (theta, i1, i2)
+        model = self._to_design
+        x = est.state
+        T = np.eye(4)
+        T[2:, :] = model.output_jacobian(x)[1:, :]
+        i1, i2 = model.currents(x)
+        return Estimate(np.array([x[0], x[1], i1, i2]), T @ est.covariance @ T.T, est.innovation, est.nis)

@@ -1,0 +1,84 @@
+"""Figures of merit of one beam run (paper 000 §4), all computed from the true plant state."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..bh_curve import MU0
+from .closed_loop import BeamRun
+
+SETTLING_BAND = 0.02      # settling: within 2% of the step size around the final value
+FINAL_WINDOW = 0.1        # final value: mean over the last 10% of a test phase
+DEEP_SATURATION_MU_R = 100.0   # iron counts as saturated where its differential mu_r = b_k/mu0 is below this
+
+
+@dataclass(frozen=True)
+class BeamMetrics:
+    estimator: str
+    completed: bool
+    stable: bool
+    min_angle_liftup_mrad: float      # most negative angle before the first reference step
+    liftup_settling_ms: float
+    step_overshoot_pct: float
+    step_settling_ms: float
+    step_final_error_mrad: float      # final angle minus reference
+    peak_current_a: float
+    rms_current_a: float              # of the coil with the larger RMS
+    iron_saturated_ms: float          # time with any coil's iron at differential mu_r < 100
+    voltage_limited_ms: float         # time with any coil at the eq. (11) voltage limit
+    rms_estimation_error: tuple[float, ...]   # per design state, SI units
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _settling_time(t, y, final, band) -> float:
+    outside = np.nonzero(np.abs(y - final) > band)[0]
+    if outside.size == 0:
+        return 0.0
+    if outside[-1] == len(y) - 1:
+        return float("nan")
+    return float(t[outside[-1] + 1] - t[0])
+
+
+def beam_metrics(run: BeamRun) -> BeamMetrics:
+    sc, t = run.scenario, run.time
+    theta = run.true_state[:, 0]
+    dt = sc.setup.sample_time
+    step_time = sc.reference_steps[0].time if sc.reference_steps else sc.duration
+    completed = not run.failure and len(t) == sc.steps + 1
+    lift = t < step_time
+    lift_final = float(np.mean(theta[lift][-max(1, int(FINAL_WINDOW * lift.sum())):])) if lift.any() else np.nan
+    liftup_settling = _settling_time(t[lift], theta[lift], lift_final, SETTLING_BAND * abs(sc.initial_angle))
+
+    overshoot = settling = final_error = float("nan")
+    if sc.reference_steps and completed:
+        first = sc.reference_steps[0]
+        end = sc.reference_steps[1].time if len(sc.reference_steps) > 1 else sc.duration
+        w = (t >= first.time) & (t < end)
+        size = first.angle - lift_final
+        final = float(np.mean(theta[w][-max(1, int(FINAL_WINDOW * w.sum())):]))
+        excursion = (theta[w] - final) * np.sign(size)
+        overshoot = float(max(0.0, excursion.max()) / abs(size) * 100.0)
+        settling = _settling_time(t[w], theta[w], final, SETTLING_BAND * abs(size))
+        final_error = (final - first.angle) * 1e3
+
+    deep = [s.b_start for s in sc.rig.bh.segments if s.b < DEEP_SATURATION_MU_R * MU0]
+    saturated = np.any(np.abs(run.flux_density) >= (deep[0] if deep else np.inf), axis=1)
+    limited = np.any(np.abs(run.voltage) >= 0.99 * sc.rig.dc_link_voltage, axis=1)
+    err = run.estimate - run.true_design_state
+    on_stop = np.abs(theta[-max(1, len(theta) // 10):]) >= sc.rig.touchdown_angle * (1 - 1e-9)
+    stable = completed and not on_stop.any() and bool(np.all(np.abs(theta[-len(theta) // 10:] - run.reference[-1])
+                                                             < 0.25 * sc.rig.touchdown_angle))
+    return BeamMetrics(
+        estimator=run.estimator, completed=completed, stable=stable,
+        min_angle_liftup_mrad=float(theta[lift].min() * 1e3) if lift.any() else float("nan"),
+        liftup_settling_ms=liftup_settling * 1e3,
+        step_overshoot_pct=overshoot, step_settling_ms=settling * 1e3, step_final_error_mrad=final_error,
+        peak_current_a=float(np.max(np.abs(run.true_currents))),
+        rms_current_a=float(np.max(np.sqrt(np.mean(run.true_currents ** 2, axis=0)))),
+        iron_saturated_ms=float(saturated.sum() * dt * 1e3),
+        voltage_limited_ms=float(limited.sum() * dt * 1e3),
+        rms_estimation_error=tuple(float(v) for v in np.sqrt(np.nanmean(err ** 2, axis=0))),
+    )

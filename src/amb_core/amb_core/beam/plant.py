@@ -1,0 +1,118 @@
+"""Nonlinear balancing-beam plant: the model of `models.py` integrated over one sample with a
+zero-order-hold command, touchdown stops at +-theta_0, and the sensor readings of a sample.
+
+The true state is always x = (theta, theta_dot, Phi1, Phi2). With an ideal current source the
+fluxes follow the commanded currents instantly (eq. (3)) and only (theta, theta_dot) integrate.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..amplifier import AmplifierMode
+from .models import FLUX_STATE_NAMES, AngleStateModel, FluxStateModel
+from .rig import BeamRig
+
+
+@dataclass(frozen=True)
+class BeamSample:
+    """What the sensors and amplifiers of the rig report at one sample instant."""
+    theta: float                        # [rad]
+    currents: tuple[float, float]       # [A]
+    flux_densities: tuple[float, float]  # [T]
+    voltages: tuple[float, float]       # mean coil voltage over the previous sample [V]
+
+
+def _rk4(f, x, u, h):
+    k1 = f(x, u)
+    x2 = [a + 0.5 * h * b for a, b in zip(x, k1)]
+    k2 = f(x2, u)
+    x3 = [a + 0.5 * h * b for a, b in zip(x, k2)]
+    k3 = f(x3, u)
+    x4 = [a + h * b for a, b in zip(x, k3)]
+    k4 = f(x4, u)
+    return [a + h / 6.0 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
+
+
+class BeamPlant:
+    state_names = FLUX_STATE_NAMES
+
+    def __init__(self, rig: BeamRig, amplifier: AmplifierMode, sample_time: float, substeps: int,
+                 saturating: bool = True):
+        if substeps < 1:
+            raise ValueError("substeps must be >= 1")
+        self.rig, self.amplifier = rig, amplifier
+        self.sample_time, self.substeps = sample_time, substeps
+        self.circuit = rig.circuit(saturating)
+        if amplifier is AmplifierMode.IDEAL_CURRENT:
+            self._angle_model = AngleStateModel(rig, self.circuit)
+            self._flux_model = None
+        else:
+            self._flux_model = FluxStateModel(rig, self.circuit, amplifier)
+        self.state = [0.0, 0.0, 0.0, 0.0]
+        self._voltages = (0.0, 0.0)
+        self._currents = (0.0, 0.0)
+
+    def reset(self, theta: float, theta_dot: float = 0.0) -> None:
+        """At angle theta with both coils carrying the bias current i0 (the amplifiers already on)."""
+        i0 = self.rig.bias_current
+        s = self.rig.magnet.pole_area
+        l1, l2 = self.rig.gaps(theta)
+        self.state = [theta, theta_dot, s * self.circuit.flux_density(i0, l1), s * self.circuit.flux_density(i0, l2)]
+        self._currents = (i0, i0)
+        r = self.rig.coil_resistance
+        self._voltages = (r * i0, r * i0)
+
+    def _stop(self, x: list[float]) -> list[float]:
+        """Touchdown stops at +-theta_0: clamp the angle and reverse (restitution) the velocity.
+        Unipolar converters: a coil current (so its flux) that reaches zero stays there."""
+        if self.rig.unipolar and len(x) == 4:
+            x[2] = max(x[2], 0.0)
+            x[3] = max(x[3], 0.0)
+        limit, e = self.rig.touchdown_angle, self.rig.touchdown_restitution
+        if x[0] > limit:
+            x[0] = limit
+            if x[1] > 0.0:
+                x[1] = -e * x[1]
+        elif x[0] < -limit:
+            x[0] = -limit
+            if x[1] < 0.0:
+                x[1] = -e * x[1]
+        return x
+
+    def step(self, command) -> None:
+        """Apply `command` (current references [A] or voltages [V]) for one sample time."""
+        u = (float(command[0]), float(command[1]))
+        h = self.sample_time / self.substeps
+        x = self.state
+        if self._flux_model is None:
+            self._step_ideal_source(u, h)
+            return
+        model = self._flux_model
+        v_sum = [0.0, 0.0]
+        for _ in range(self.substeps):
+            i1, i2 = model.currents(x)
+            v_sum[0] += model.coil_voltage(u[0], i1)
+            v_sum[1] += model.coil_voltage(u[1], i2)
+            x = self._stop(_rk4(model.derivative, x, u, h))
+        self.state = x
+        self._voltages = (v_sum[0] / self.substeps, v_sum[1] / self.substeps)
+        self._currents = model.currents(x)
+
+    def _step_ideal_source(self, u, h) -> None:
+        model = self._angle_model
+        phi_start = self.state[2:]
+        x = self.state[:2]
+        for _ in range(self.substeps):
+            x = self._stop(_rk4(model.derivative, x, u, h))
+        phi1, phi2 = model.fluxes(x[0], u)
+        n, r = self.rig.magnet.turns, self.rig.coil_resistance
+        i1, i2 = model.realised_currents(u)
+        self._voltages = (n * (phi1 - phi_start[0]) / self.sample_time + r * i1,
+                          n * (phi2 - phi_start[1]) / self.sample_time + r * i2)
+        self._currents = model.realised_currents(u)
+        self.state = [x[0], x[1], phi1, phi2]
+
+    def sample(self) -> BeamSample:
+        s = self.rig.magnet.pole_area
+        return BeamSample(self.state[0], tuple(self._currents), (self.state[2] / s, self.state[3] / s),
+                          tuple(self._voltages))

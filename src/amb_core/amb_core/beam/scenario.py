@@ -1,0 +1,76 @@
+"""Beam scenario files (config/scenarios/*.yaml): which rig, design, amplifier and estimators,
+and the test itself (lift-up from the stop region, then reference steps)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..amplifier import AmplifierMode
+from ..config import ConfigError, Section, load_yaml
+from .design import BeamSetup, load_setup
+from .estimation import ESTIMATORS
+from .rig import BeamRig, load_beam_rig
+
+
+@dataclass(frozen=True)
+class ReferenceStep:
+    time: float    # [s]
+    angle: float   # [rad]
+
+
+@dataclass(frozen=True)
+class BeamScenario:
+    name: str
+    rig: BeamRig
+    setup: BeamSetup
+    amplifier: AmplifierMode
+    estimators: tuple[str, ...]
+    duration: float
+    initial_angle: float
+    reference_steps: tuple[ReferenceStep, ...]
+    plant_substeps: int
+    seed: int
+    measurement_noise: bool
+    source: str
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration / self.setup.sample_time))
+
+
+def load_beam_scenario(path: str | Path) -> BeamScenario:
+    top = load_yaml(path)
+    rig = load_beam_rig(top.path_value("rig"))
+    setup = load_setup(top.path_value("setups"), top.text("setup"))
+    amplifier = AmplifierMode(top.text("amplifier", choices={m.value for m in AmplifierMode}))
+    if amplifier is AmplifierMode.IDEAL_CURRENT and setup.configuration != "current2":
+        raise top.error("amplifier", f"an ideal current source leaves no coil dynamics for configuration "
+                                     f"{setup.configuration}; only current2 can run on it")
+    if (amplifier is AmplifierMode.VOLTAGE) != (setup.configuration == "voltage"):
+        raise top.error("amplifier", f"configuration {setup.configuration} cannot drive a {amplifier.value} amplifier")
+    estimators = top.sequence("estimators")
+    for i, name in enumerate(estimators):
+        if name not in ESTIMATORS:
+            raise ConfigError(top.file, f"estimators[{i}]", f"unknown estimator {name!r}; choose from {', '.join(ESTIMATORS)}")
+    duration = top.number("duration", positive=True)
+    test = top.section("test")
+    initial = test.number("initial_angle_fraction") * rig.touchdown_angle
+    if abs(initial) > rig.touchdown_angle:
+        raise test.error("initial_angle_fraction", "must lie within the touchdown stops, |fraction| <= 1")
+    steps = []
+    for i, entry in enumerate(test.sequence("reference_steps", min_length=0)):
+        s = Section(entry, top.file, f"test.reference_steps[{i}]")
+        step = ReferenceStep(s.number("time", nonnegative=True), s.number("angle_fraction") * rig.touchdown_angle)
+        if step.time >= duration:
+            raise s.error("time", f"must be before the end of the run ({duration:g} s)")
+        if abs(step.angle) >= rig.touchdown_angle:
+            raise s.error("angle_fraction", "must lie strictly within the touchdown stops")
+        if steps and step.time <= steps[-1].time:
+            raise s.error("time", "reference steps must be in increasing time")
+        steps.append(step)
+    return BeamScenario(
+        name=top.text("name"), rig=rig, setup=setup, amplifier=amplifier, estimators=tuple(estimators),
+        duration=duration, initial_angle=initial, reference_steps=tuple(steps),
+        plant_substeps=top.integer("plant_substeps", minimum=1, default=4),
+        seed=top.integer("seed", minimum=0), measurement_noise=top.boolean("measurement_noise", default=True),
+        source=str(path))

@@ -1,0 +1,76 @@
+"""Discrete Kalman filters, paper 000 eqs. (16)-(21).
+
+`ExtendedKalmanFilter` is model-agnostic: it takes a discrete process `propagate(x, u) ->
+(x_next, F)` and a measurement `observe(x) -> (y_hat, C)`, both with their Jacobians.
+Numerics: the gain comes from a Cholesky solve with S (never an explicit S^-1), and the
+covariance update uses the Joseph form, which keeps P symmetric positive definite in floating
+point (eq. (21)'s (I - K C) P does not).
+
+`SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
+linearised estimator of paper 000 §4), in deviations from an operating point.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve
+
+
+@dataclass(frozen=True)
+class Estimate:
+    state: np.ndarray                 # estimate x[k|k]
+    covariance: np.ndarray | None     # P[k|k] (None for a constant-gain filter)
+    innovation: np.ndarray            # y[k] - y_hat[k|k-1]
+    nis: float                        # e^T S^-1 e (0 without S)
+
+
+class ExtendedKalmanFilter:
+    def __init__(self, propagate, observe, Qd: np.ndarray, Rd: np.ndarray, x0, P0):
+        self.propagate, self.observe = propagate, observe
+        self.Qd, self.Rd = np.asarray(Qd, float), np.asarray(Rd, float)
+        self.x = np.array(x0, dtype=float)
+        self.P = np.array(P0, dtype=float)
+        self._first = True
+
+    def step(self, y, u_prev) -> Estimate:
+        """Predict with the command of the previous sample (eqs. (17)-(18)), then correct with
+        the measurement of this sample (eqs. (19)-(21)). The first call only corrects."""
+        if self._first:
+            self._first = False
+        else:
+            x_pred, F = self.propagate(self.x, u_prev)
+            self.x = np.asarray(x_pred, dtype=float)
+            self.P = F @ self.P @ F.T + self.Qd
+        y_hat, C = self.observe(self.x)
+        e = np.asarray(y, dtype=float) - y_hat
+        PCt = self.P @ C.T
+        S = C @ PCt + self.Rd
+        chol = cho_factor(S, lower=True, check_finite=False)
+        K = cho_solve(chol, PCt.T, check_finite=False).T          # P C^T S^-1, eq. (20)
+        self.x = self.x + K @ e
+        I_KC = np.eye(self.x.size) - K @ C
+        P = I_KC @ self.P @ I_KC.T + K @ self.Rd @ K.T            # Joseph form of eq. (21)
+        self.P = 0.5 * (P + P.T)
+        nis = float(e @ cho_solve(chol, e, check_finite=False))
+        return Estimate(self.x.copy(), self.P.copy(), e, nis)
+
+
+class SteadyStateKalmanFilter:
+    """x[k|k] = x[k|k-1] + M (y[k] - C x[k|k-1]),  x[k+1|k] = Ad x[k|k] + Bd u[k],
+    all in deviations from (x_op, u_op, y_op)."""
+
+    def __init__(self, Ad, Bd, C, M, x_op, u_op, y_op, x0):
+        self.Ad, self.Bd, self.C, self.M = (np.asarray(a, float) for a in (Ad, Bd, C, M))
+        self.x_op, self.u_op, self.y_op = (np.asarray(a, float) for a in (x_op, u_op, y_op))
+        self.dx = np.asarray(x0, float) - self.x_op
+        self._first = True
+
+    def step(self, y, u_prev) -> Estimate:
+        if self._first:
+            self._first = False
+        else:
+            self.dx = self.Ad @ self.dx + self.Bd @ (np.asarray(u_prev, float) - self.u_op)
+        e = (np.asarray(y, float) - self.y_op) - self.C @ self.dx
+        self.dx = self.dx + self.M @ e
+        return Estimate(self.dx + self.x_op, None, e, 0.0)
