@@ -2,14 +2,14 @@
 # Appendix B, Table 2: closed-loop eigenvalues [1/s] as [real, imag] (one entry per conjugate pair).
 table2:
   current2:
-    regulator: [[-2.39e3, 1.38e3]]
-    estimator: [[-2.88e3, 2.13e3]]
+    regulator: [[-2390.0, 1380.0]]
+    estimator: [[-2880.0, 2130.0]]
   current4:
-    regulator: [[-2.40e3, 0.0], [-1.73e3, 1.87e3], [-2.18e3, 0.0]]
-    estimator: [[-2.78e3, 2.63e3], [-5.25e3, 0.0], [-5.40e3, 0.0]]
+    regulator: [[-2400.0, 0.0], [-1730.0, 1870.0], [-2180.0, 0.0]]
+    estimator: [[-2780.0, 2630.0], [-5250.0, 0.0], [-5400.0, 0.0]]
   voltage:
-    regulator: [[-1.33e3, 0.0], [-6.81e2, 1.16e3], [-1.40e2, 0.0]]
-    estimator: [[-2.75e3, 2.74e3], [-5.00e3, 0.0], [-5.00e3, 0.0]]
+    regulator: [[-1330.0, 0.0], [-681.0, 1160.0], [-140.0, 0.0]]
+    estimator: [[-2750.0, 2740.0], [-5000.0, 0.0], [-5000.0, 0.0]]
 # §4.1: minimum angle during the lift-up from 0.95 theta_0, printed as "rad"; the unit must be
 # mrad (|theta| <= theta_0 = 3.1 mrad).
 min_angle_liftup_mrad:

@@ -11,6 +11,8 @@ from amb_core.config import ConfigError
 from .cli_paths import repo_root
 
 EXIT_CONFIG = 2
+# paper 000 §4: the three control configurations on the plants their designs are stable on
+DEMO_SCENARIOS = ("beam_current2_ideal_source", "beam_current4", "beam_voltage")
 
 
 
@@ -28,7 +30,7 @@ def cmd_sim(args) -> int:
 def cmd_demo(args) -> int:
     from . import sim_report
     root = repo_root()
-    args.scenario = [str(root / "config" / "scenarios" / "beam_demo.yaml")]
+    args.scenario = [str(root / "config" / "scenarios" / f"{name}.yaml") for name in DEMO_SCENARIOS]
     args.plot = args.plot or str(Path("runs") / "demo.png")
     return sim_report.main(args)
 
@@ -40,8 +42,19 @@ def cmd_reproduce(args) -> int:
 
 def cmd_test(args) -> int:
     root = repo_root()
-    cmd = [sys.executable, "-m", "pytest", str(root / "tests"), *args.pytest_args]
-    return subprocess.call(cmd, cwd=root)
+    cmd = [sys.executable, "-m", "pytest", "-c", str(root / "pytest.ini"), "--rootdir", str(root), *args.pytest_args]
+    if not any(not a.startswith("-") and Path(a.split("::")[0]).exists() for a in args.pytest_args):
+        cmd.append(str(root / "tests"))
+    return subprocess.call(cmd)
+
+
+def cmd_bench(args) -> int:
+    scripts = sorted((repo_root() / "bench").glob("*.py"))
+    status = 0
+    for script in scripts:
+        print(f"== {script.name}", flush=True)
+        status |= subprocess.call([sys.executable, str(script)])
+    return status
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -69,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="print our figures beside paper 000's (Table 2, lift-up minimum angles)")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_reproduce)
+
+    b = sub.add_parser("bench", help="run the timing scripts of bench/ (figures, not pass/fail)")
+    b.set_defaults(func=cmd_bench)
 
     t = sub.add_parser("test", help="run the whole test suite (pytest); extra arguments go to pytest")
     t.set_defaults(func=cmd_test)

@@ -1,0 +1,93 @@
+"""Cost of one sample of each part of the offline beam loop, and the loop's real-time factor.
+
+Prints medians over repeated batches (microseconds per call) for the plant of every amplifier
+mode, every estimator of every configuration, the LQ controller, and a whole closed-loop run
+(simulated seconds per wall-clock second; 1.0 = real time). Baseline for scale, measured in
+the same run: one bare 4x4 numpy matrix-vector product per step.
+
+    ./amb-hil bench            (or: python bench/beam_step_cost.py inside the environment)
+"""
+from __future__ import annotations
+
+import dataclasses
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from amb_core.amplifier import AmplifierMode
+from amb_core.beam.closed_loop import make_controller, run_beam
+from amb_core.beam.design import design_beam, load_setup
+from amb_core.beam.estimation import ESTIMATORS, BeamEstimator
+from amb_core.beam.linear import operating_command
+from amb_core.beam.plant import BeamPlant
+from amb_core.beam.rig import load_beam_rig
+from amb_core.beam.scenario import load_beam_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+RIG = ROOT / "config" / "rigs" / "beam_saturating.yaml"
+SETUPS = ROOT / "config" / "setups" / "beam_lq.yaml"
+BATCH, REPEATS = 2000, 7
+
+
+def per_call_us(fn, batch=BATCH, repeats=REPEATS) -> float:
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(batch):
+            fn()
+        samples.append((time.perf_counter() - t0) / batch * 1e6)
+    return statistics.median(samples)
+
+
+def main() -> int:
+    rig = load_beam_rig(RIG)
+    rows = []
+    A = np.random.default_rng(0).standard_normal((4, 4))
+    v = np.ones(4)
+    rows.append(("baseline: numpy 4x4 @ 4", per_call_us(lambda: A @ v)))
+    for mode, substeps in ((AmplifierMode.IDEAL_CURRENT, 4), (AmplifierMode.CURRENT, 4), (AmplifierMode.VOLTAGE, 4)):
+        plant = BeamPlant(rig, mode, 20e-6, substeps)
+        plant.reset(0.0)
+        u = operating_command(rig, mode)
+        rows.append((f"plant, {mode.value} amplifier, {substeps} RK4 substeps", per_call_us(lambda: (plant.step(u), plant.sample()))))
+    for setup in ("current2", "current4", "voltage"):
+        d = design_beam(rig, load_setup(SETUPS, setup))
+        amp = AmplifierMode.IDEAL_CURRENT if setup == "current2" else (
+            AmplifierMode.VOLTAGE if setup == "voltage" else AmplifierMode.CURRENT)
+        y = d.model.y_op.copy()
+        u = operating_command(rig, amp)
+        for name in ESTIMATORS:
+            est = BeamEstimator(name, d, amp, y)
+            rows.append((f"estimator {name}, {setup}", per_call_us(lambda: est.step(y, u))))
+        ctrl = make_controller(d, dataclasses.replace(load_beam_scenario(ROOT / "config" / "scenarios" / "beam_voltage.yaml"),
+                                                      amplifier=amp))
+        x = d.model.x_op
+        rows.append((f"controller LQ, {setup}", per_call_us(lambda: ctrl.command(x))))
+    width = max(len(r[0]) for r in rows)
+    print(f"median of {REPEATS} batches of {BATCH} calls")
+    print(f"{'part'.ljust(width)}  us/call")
+    for name, us in rows:
+        print(f"{name.ljust(width)}  {us:8.2f}")
+    print()
+    print("offline closed loop (plant + sensors + estimator + controller + recording)")
+    for scenario_name in ("beam_current2_ideal_source", "beam_current4", "beam_voltage"):
+        sc = load_beam_scenario(ROOT / "config" / "scenarios" / f"{scenario_name}.yaml")
+        sc = dataclasses.replace(sc, duration=min(sc.duration, 0.02), reference_steps=())
+        design = design_beam(sc.rig, sc.setup)
+        for name in ("steady_state", "ekf_saturation"):
+            walls = []
+            for _ in range(3):
+                t0 = time.perf_counter()
+                run_beam(sc, name, design)
+                walls.append(time.perf_counter() - t0)
+            wall = statistics.median(walls)
+            print(f"  {scenario_name:28s} {name:15s} Ts {sc.setup.sample_time * 1e6:4.0f} us: "
+                  f"{wall / sc.steps * 1e6:7.1f} us/step, real-time factor {sc.duration / wall:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,101 @@
+"""Bad configuration: exit status 2 and one line naming the file, the key and the reason."""
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+
+from amb_bringup.cli import main
+from helpers import CONFIG, RIG, SETUPS, amb_hil
+
+RIG_DOC = yaml.safe_load(RIG.read_text())
+SCENARIO = CONFIG / "scenarios" / "beam_voltage.yaml"
+
+
+def write_rig(tmp_path, edit):
+    doc = copy.deepcopy(RIG_DOC)
+    edit(doc)
+    path = tmp_path / "rig.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def run_design(capsys, rig, setup="current2"):
+    code = main(["design", "--rig", str(rig), "--setup", setup, "--setups", str(SETUPS)])
+    err = capsys.readouterr().err.strip().splitlines()
+    return code, err
+
+
+def bh_point(k, field, value):
+    def edit(doc):
+        doc["magnet"]["bh_curve"][k][field] = value
+    return edit
+
+
+CASES = [
+    ("missing key", lambda d: d["magnet"].pop("turns"), "magnet.turns", "missing key"),
+    ("wrong type", lambda d: d["beam"].__setitem__("inertia", "heavy"), "beam.inertia", "expected a number"),
+    ("negative constant", lambda d: d["beam"].__setitem__("inertia", -0.0093), "beam.inertia", "must be positive"),
+    ("zero constant", lambda d: d["magnet"].__setitem__("coil_resistance", 0), "magnet.coil_resistance", "must be positive"),
+    ("section not a mapping", lambda d: d.__setitem__("amplifier", [1, 2]), "amplifier", "expected a mapping"),
+    ("boolean as number", lambda d: d["amplifier"].__setitem__("bias_current", True), "amplifier.bias_current", "expected a number"),
+    ("unknown rig kind", lambda d: d.__setitem__("kind", "flywheel"), "kind", "unknown value"),
+    ("discontinuous BH curve", bh_point(2, "a", 1.6), "magnet.bh_curve[2]", "discontinuous"),
+    ("negative BH slope", bh_point(1, "b", -1e-4), "magnet.bh_curve[1].b", "must be positive"),
+    ("BH curve not from the origin", bh_point(0, "h_start", 10.0), "magnet.bh_curve[0].h_start", "must start at H = 0"),
+    ("BH remanence", bh_point(0, "a", 0.1), "magnet.bh_curve[0].a", "B = 0"),
+    ("BH segments out of order", bh_point(2, "h_start", 100.0), "magnet.bh_curve[2].h_start", "increasing H"),
+    ("stops beyond the gap", lambda d: d["beam"].__setitem__("touchdown_angle", 0.01), "beam.touchdown_angle", "air gaps open"),
+]
+
+
+@pytest.mark.parametrize("label,edit,key,reason", CASES, ids=[c[0] for c in CASES])
+def test_bad_rig_gives_one_line_with_file_key_and_reason(tmp_path, capsys, label, edit, key, reason):
+    rig = write_rig(tmp_path, edit)
+    code, err = run_design(capsys, rig)
+    assert code == 2
+    assert len(err) == 1, err
+    assert str(rig) in err[0] and f": {key}: " in err[0] and reason in err[0], err[0]
+
+
+def test_unknown_setup_name(capsys):
+    code, err = run_design(capsys, RIG, setup="current3")
+    assert code == 2 and len(err) == 1
+    assert str(SETUPS) in err[0] and ": current3: unknown setup" in err[0]
+
+
+def test_yaml_syntax_error_and_missing_file(tmp_path, capsys):
+    bad = tmp_path / "broken.yaml"
+    bad.write_text("beam: {inertia: [1, 2\n")
+    code, err = run_design(capsys, bad)
+    assert code == 2 and len(err) == 1 and str(bad) in err[0] and "invalid YAML" in err[0]
+    code, err = run_design(capsys, tmp_path / "absent.yaml")
+    assert code == 2 and len(err) == 1 and "cannot read file" in err[0]
+
+
+@pytest.mark.parametrize("edit,key,reason", [
+    (lambda d: d.__setitem__("amplifier", "current"), "amplifier", "cannot drive"),
+    (lambda d: d.__setitem__("estimators", ["ukf"]), "estimators[0]", "unknown estimator"),
+    (lambda d: d["test"]["reference_steps"][0].__setitem__("time", 5.0), "test.reference_steps[0].time", "before the end"),
+    (lambda d: d["test"].__setitem__("initial_angle_fraction", 1.5), "test.initial_angle_fraction", "within the touchdown"),
+    (lambda d: d.__setitem__("duration", 0), "duration", "must be positive"),
+])
+def test_bad_scenario(tmp_path, capsys, edit, key, reason):
+    doc = yaml.safe_load(SCENARIO.read_text())
+    doc["rig"], doc["setups"] = str(RIG), str(SETUPS)
+    edit(doc)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    code = main(["sim", str(path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert str(path) in err[0] and f": {key}: " in err[0] and reason in err[0], err[0]
+
+
+def test_cli_process_exits_2_without_traceback(tmp_path):
+    rig = write_rig(tmp_path, lambda d: d["magnet"].__setitem__("turns", -560))
+    proc = amb_hil("design", "--rig", rig, "--setup", "current2")
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == f"amb-hil: error: {rig}: magnet.turns: must be positive, got -560"

@@ -1,0 +1,69 @@
+"""Offline closed loop: lift-up and reference step on the nonlinear plant."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from amb_core.beam.closed_loop import run_beam
+from amb_core.beam.design import design_beam
+from amb_core.beam.metrics import beam_metrics
+from amb_core.beam.scenario import load_beam_scenario
+from helpers import CONFIG
+
+SCENARIOS = CONFIG / "scenarios"
+
+
+def shortened(name, duration=0.03, step_time=0.015):
+    sc = load_beam_scenario(SCENARIOS / f"{name}.yaml")
+    steps = tuple(dataclasses.replace(s, time=step_time) for s in sc.reference_steps[:1])
+    return dataclasses.replace(sc, duration=duration, reference_steps=steps)
+
+
+# configurations whose design is linearly stable on the plant they drive (see test_design.py)
+STABLE_ON_PLANT = ["beam_current2_ideal_source", "beam_current4", "beam_voltage"]
+
+
+@pytest.mark.parametrize("name", STABLE_ON_PLANT)
+@pytest.mark.parametrize("estimator", ["steady_state", "ekf_saturation"])
+def test_liftup_and_step_are_stable(name, estimator):
+    sc = shortened(name, duration=0.012 if name == "beam_current4" else 0.03,
+                   step_time=0.006 if name == "beam_current4" else 0.015)
+    run = run_beam(sc, estimator)
+    m = beam_metrics(run)
+    assert run.failure == ""
+    assert m.completed and m.stable
+    theta = run.true_state[:, 0]
+    # the beam leaves the stop region, crosses zero and never touches down again
+    assert theta.min() < 0.0
+    lifted = run.time > 0.002
+    assert np.all(np.abs(theta[lifted]) < sc.rig.touchdown_angle)
+    # held within 10% of theta_0 of the reference at the end
+    assert abs(theta[-1] - run.reference[-1]) < 0.1 * sc.rig.touchdown_angle
+    # currents within what the amplifiers can drive
+    assert run.true_currents.min() >= 0.0 and run.true_currents.max() <= sc.rig.max_current + 1e-9
+
+
+def test_configuration_a_on_the_current_loop_is_reported_unstable():
+    from amb_bringup.sim_report import stability_warnings
+    sc = shortened("beam_current2")
+    design = design_beam(sc.rig, sc.setup)
+    warnings = stability_warnings(design, sc.amplifier)
+    assert warnings and "UNSTABLE" in warnings[0]
+
+
+def test_same_seed_same_run_other_seed_other_noise():
+    sc = shortened("beam_voltage", duration=0.004, step_time=0.002)
+    a, b = run_beam(sc, "ekf_saturation"), run_beam(sc, "ekf_saturation")
+    assert np.array_equal(a.estimate, b.estimate) and np.array_equal(a.true_state, b.true_state)
+    c = run_beam(dataclasses.replace(sc, seed=sc.seed + 1), "ekf_saturation")
+    assert not np.array_equal(a.measurement, c.measurement)
+
+
+def test_noise_free_estimators_track_the_true_state_closely():
+    sc = dataclasses.replace(shortened("beam_voltage", duration=0.01, step_time=0.005), measurement_noise=False)
+    run = run_beam(sc, "ekf_saturation")
+    err = np.abs(run.estimate - run.true_design_state)[run.time > 0.002]
+    # the saturation EKF runs on the plant's own equations: errors far below the sensor noise level
+    assert err[:, 0].max() < 0.01 * sc.rig.touchdown_angle
