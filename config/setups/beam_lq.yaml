@@ -11,14 +11,18 @@ current2:            # (a) current control, no actuator model in the position lo
   regulator: {state_max: [0.6, 0.1], input_max: 0.3}
   estimator: {process_std: [1.0, 1.0], measurement_std: [0.01]}
 
+# Estimators of (b) and (c): eq. (24) as printed does not reproduce Table 2. The reading that
+# does (every eigenvalue within 0.7%, see docs/reproduction.md): the current entries of R are
+# (imax/100)^2, one per measured coil current (the print has (100 imax)^2), and Q is scaled by
+# 1/4 against R, the "common constant factor" of §3 (process std halved).
 current4:            # (b) current control, actuator model in the position loop, eq. (24)
   configuration: current4
   sample_time: 4.0e-6          # the paper needed 4 us for the discrete implementation of (b)
   regulator: {state_max: [0.6, 0.1, 0.8, 0.8], input_max: 0.3}
-  estimator: {process_std: [1.0, 1.0, 100.0, 100.0], measurement_std: [0.01, 100.0, 100.0]}
+  estimator: {process_std: [0.5, 0.5, 50.0, 50.0], measurement_std: [0.01, 0.01, 0.01]}
 
 voltage:             # (c) voltage control: eq. (24) with u_dc in place of i_max for the input
   configuration: voltage
   sample_time: 20.0e-6
   regulator: {state_max: [0.6, 0.1, 0.8, 0.8], input_max: 0.3}
-  estimator: {process_std: [1.0, 1.0, 100.0, 100.0], measurement_std: [0.01, 100.0, 100.0]}
+  estimator: {process_std: [0.5, 0.5, 50.0, 50.0], measurement_std: [0.01, 0.01, 0.01]}
