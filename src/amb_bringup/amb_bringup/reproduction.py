@@ -14,8 +14,9 @@ from amb_core.beam.scenario import load_beam_scenario
 from .cli_paths import default_setups, repo_root
 from .tables import format_table
 
-# scenario whose lift-up stands for each configuration of the paper's §4.1
-LIFTUP_SCENARIOS = {"current2": "beam_current2_ideal_source", "current4": "beam_current4"}
+# scenarios whose lift-up stands for each configuration of the paper's §4.1; (a) on both plants
+# it can mean: an ideal current source and the 2000 rad/s proportional current loop
+LIFTUP_SCENARIOS = {"current2": ("beam_current2_ideal_source", "beam_current2"), "current4": ("beam_current4",)}
 
 
 def published() -> dict:
@@ -50,12 +51,13 @@ def table2_comparison(rig_path) -> list[dict]:
 def liftup_comparison() -> list[dict]:
     out = []
     for setup, values in published()["min_angle_liftup_mrad"].items():
-        scenario = load_beam_scenario(repo_root() / "config" / "scenarios" / f"{LIFTUP_SCENARIOS[setup]}.yaml")
-        design = design_beam(scenario.rig, scenario.setup)
-        for estimator, paper in values.items():
-            m = beam_metrics(run_beam(scenario, estimator, design))
-            out.append({"setup": setup, "scenario": scenario.name, "estimator": estimator, "paper_mrad": paper,
-                        "ours_mrad": m.min_angle_liftup_mrad})
+        for name in LIFTUP_SCENARIOS[setup]:
+            scenario = load_beam_scenario(repo_root() / "config" / "scenarios" / f"{name}.yaml")
+            design = design_beam(scenario.rig, scenario.setup)
+            for estimator, paper in values.items():
+                m = beam_metrics(run_beam(scenario, estimator, design))
+                out.append({"setup": setup, "scenario": scenario.name, "estimator": estimator, "paper_mrad": paper,
+                            "ours_mrad": m.min_angle_liftup_mrad, "stable": m.stable})
     return out
 
 
@@ -70,7 +72,7 @@ def main(args) -> int:
              100 * e["rel_err_imag"]] for e in eig]
     print(format_table(["setup", "", "paper [1/s]", "ours [1/s]", "err Re [%]", "err Im [%]"], rows,
                        "Appendix B, Table 2: closed-loop eigenvalues (one per conjugate pair)"))
-    rows = [[x["setup"], x["scenario"], x["estimator"], x["paper_mrad"], x["ours_mrad"]] for x in lift]
-    print(format_table(["setup", "scenario", "estimator", "paper [mrad]", "ours [mrad]"], rows,
+    rows = [[x["setup"], x["scenario"], x["estimator"], x["paper_mrad"], x["ours_mrad"], x["stable"]] for x in lift]
+    print(format_table(["setup", "scenario", "estimator", "paper [mrad]", "ours [mrad]", "stable"], rows,
                        "\n§4.1: minimum angle during the lift-up from 0.95 theta_0"))
     return 0
