@@ -22,3 +22,18 @@ def amb_hil(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
     """Run the CLI in the current (already bootstrapped) environment; whole env passed on."""
     return subprocess.run([sys.executable, "-m", "amb_bringup.cli", *map(str, args)], cwd=cwd or ROOT,
                           capture_output=True, text=True, timeout=timeout, env=dict(os.environ))
+
+
+def short_scenario(tmp_path, name: str, duration: float, step_time: float, **changes) -> Path:
+    """A copy of config/scenarios/<name>.yaml, shortened, with absolute rig/setups paths."""
+    src = CONFIG / "scenarios" / f"{name}.yaml"
+    doc = yaml.safe_load(src.read_text())
+    doc["rig"] = str((src.parent / doc["rig"]).resolve())
+    doc["setups"] = str((src.parent / doc["setups"]).resolve())
+    doc["duration"] = duration
+    doc["test"]["reference_steps"] = doc["test"]["reference_steps"][:1]
+    doc["test"]["reference_steps"][0]["time"] = step_time
+    doc.update(changes)
+    out = tmp_path / f"{name}_short.yaml"
+    out.write_text(yaml.safe_dump(doc))
+    return out

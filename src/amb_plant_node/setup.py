@@ -14,5 +14,5 @@ setup(
     zip_safe=True,
     description="Plant simulation node of AMB HIL (thin rclpy adapter over amb_core).",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["plant_sim = amb_plant_node.plant_sim:main"]},
 )

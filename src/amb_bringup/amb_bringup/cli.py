@@ -35,6 +35,16 @@ def cmd_demo(args) -> int:
     return sim_report.main(args)
 
 
+def cmd_run(args) -> int:
+    from . import graph_run
+    return graph_run.main(args)
+
+
+def cmd_params(args) -> int:
+    from . import graph_run
+    return graph_run.params_main(args)
+
+
 def cmd_reproduce(args) -> int:
     from . import reproduction
     return reproduction.main(args)
@@ -74,6 +84,19 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", help="write a PNG of angle and coil currents over time")
     s.add_argument("--json", action="store_true", help="print JSON instead of tables")
     s.set_defaults(func=cmd_sim)
+
+    g = sub.add_parser("run", help="run a scenario as a ROS 2 node graph, recorded to MCAP; metrics from the bag")
+    g.add_argument("scenario", help="scenario file, e.g. config/scenarios/beam_voltage.yaml")
+    g.add_argument("--estimator", help="estimator of the run (default ekf_saturation)")
+    g.add_argument("--out", help="bag path (default runs/<scenario>.mcap)")
+    g.add_argument("--plot", help="write a PNG of the recorded run")
+    g.set_defaults(func=cmd_run)
+
+    q = sub.add_parser("params", help="write the ROS 2 parameters file of a scenario's nodes (for ros2 run)")
+    q.add_argument("scenario")
+    q.add_argument("--estimator", help="estimator of the run (default ekf_saturation)")
+    q.add_argument("--out", help="parameters file (default runs/<scenario>.params.yaml)")
+    q.set_defaults(func=cmd_params)
 
     m = sub.add_parser("demo", help="the beam lift-up of paper 000 §4: metrics table and runs/demo.png")
     m.add_argument("--plot", help="PNG path (default runs/demo.png)")

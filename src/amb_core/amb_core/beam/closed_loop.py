@@ -9,11 +9,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..controllers import LQStateFeedback
-from .design import BeamDesign, design_beam, output_scales
+from .design import BeamDesign, design_beam
 from .estimation import BeamEstimator
 from .linear import operating_command
 from .plant import BeamPlant
 from .scenario import BeamScenario
+from .sensors import BeamSensors, sensor_noise_std
 
 
 @dataclass
@@ -41,10 +42,8 @@ class BeamRun:
         return full[:, :n]
 
 
-def measurement_std(design: BeamDesign) -> np.ndarray:
-    """Sensor noise standard deviations: the estimator design's R (paper 000 eqs. (23)-(24))."""
-    c = design.setup.configuration
-    return np.array(design.setup.estimator_measurement_std) * output_scales(design.rig, c)
+def make_sensors(design: BeamDesign, scenario: BeamScenario) -> BeamSensors:
+    return BeamSensors(*sensor_noise_std(design), scenario.seed, scenario.measurement_noise)
 
 
 def make_controller(design: BeamDesign, scenario: BeamScenario) -> LQStateFeedback:
@@ -62,22 +61,21 @@ def run_beam(scenario: BeamScenario, estimator_name: str, design: BeamDesign | N
     plant.reset(scenario.initial_angle)
     controller = make_controller(design, scenario)
     n_y = design.model.C.shape[0]
-    std = measurement_std(design) if scenario.measurement_noise else np.zeros(n_y)
-    noise = np.random.default_rng(scenario.seed).standard_normal((n, n_y)) * std
+    sensors = make_sensors(design, scenario)
+    reference_changes = scenario.reference_changes()
 
     rec = {k: np.full((n, w), np.nan) for k, w in (("x", 4), ("i", 2), ("b", 2), ("v", 2), ("y", n_y),
                                                    ("xh", design.model.A.shape[0]), ("u", 2), ("r", 1))}
-    pending = list(scenario.reference_steps)
     estimator = None
     u_prev = controller.command(design.model.x_op)
     failure = ""
     last = n
     for k in range(n):
         t = k * dt
-        while pending and pending[0].time <= t + 0.5 * dt:
-            controller.set_reference(pending.pop(0).angle)
+        if k in reference_changes:
+            controller.set_reference(reference_changes[k])
         s = plant.sample()
-        y = np.array([s.theta, *s.currents][:n_y]) + noise[k]
+        y = sensors.read(s).measurement(n_y)
         try:
             if estimator is None:
                 estimator = BeamEstimator(estimator_name, design, scenario.amplifier, y)

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..amplifier import AmplifierMode
 from ..config import ConfigError, Section, load_yaml
 from .design import BeamSetup, load_setup
@@ -36,6 +38,12 @@ class BeamScenario:
     @property
     def steps(self) -> int:
         return int(round(self.duration / self.setup.sample_time))
+
+    def reference_changes(self) -> dict[int, float]:
+        """Sample index -> new angle reference: a step at time t takes effect at the first sample
+        k with k Ts >= t (to half a sample)."""
+        dt = self.setup.sample_time
+        return {int(np.ceil(s.time / dt - 0.5)): s.angle for s in self.reference_steps}
 
 
 def load_beam_scenario(path: str | Path) -> BeamScenario:

@@ -1,0 +1,55 @@
+"""A recorded beam graph run read back from its .mcap into the same `BeamRun` the offline loop
+produces, so `sim` and `run` print the same metrics. Read with mcap_ros2's decoder (a reader
+independent of the recorder); re-published samples appear once, keyed by `step`."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from amb_core.beam.closed_loop import BeamRun
+from amb_core.beam.design import BeamDesign
+from amb_core.beam.scenario import BeamScenario
+from amb_ros.topics import full_name
+
+
+def read_by_step(path: str | Path, topics: dict[str, str]) -> dict[str, dict[int, object]]:
+    """topic -> {step: decoded message} for the given topics (key -> full topic name)."""
+    wanted = {v: k for k, v in topics.items()}
+    out: dict[str, dict[int, object]] = {k: {} for k in topics}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages(topics=list(wanted)):
+            out[wanted[channel.topic]].setdefault(msg.step, msg)
+    return out
+
+
+def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str, namespace: str = "/amb",
+               failure: str = "") -> BeamRun:
+    cmd = "voltage_command" if scenario.amplifier.value == "voltage" else "current_reference"
+    topics = {k: full_name(namespace, k) for k in ("sim/true_state", "angle", "current", "flux_density", "voltage",
+                                                   "state_estimate", cmd)}
+    data = read_by_step(path, topics)
+    commands = data[cmd]
+    steps = sorted(set(data["sim/true_state"]) & set(data["state_estimate"]) & set(commands))
+    n = len(steps)
+    if steps != list(range(n)):
+        raise ValueError(f"{path}: samples missing from the recording (have {n}, last step {steps[-1] if steps else None})")
+    n_y = design.model.C.shape[0]
+    field = "voltage" if cmd == "voltage_command" else "current"
+    truth = np.array([data["sim/true_state"][k].state for k in steps])
+    measured = np.column_stack([[data["angle"][k].angle[0] for k in steps],
+                                np.array([data["current"][k].current for k in steps])])[:, :n_y]
+    reference = np.zeros(n)
+    changes = scenario.reference_changes()
+    value = 0.0
+    for k in range(n):
+        value = changes.get(k, value)
+        reference[k] = value
+    return BeamRun(scenario, estimator, design, np.arange(n) * scenario.setup.sample_time,
+                   truth[:, :4], truth[:, 4:6], np.array([data["flux_density"][k].flux_density for k in steps]),
+                   np.array([data["voltage"][k].voltage for k in steps]), measured,
+                   np.array([data["state_estimate"][k].state for k in steps]),
+                   np.array([getattr(commands[k], field) for k in steps]), reference, failure)

@@ -1,0 +1,170 @@
+"""`amb-hil run`: a scenario as a real node graph. Starts the recorder, estimator, controller and
+plant as separate processes (found through the ament index, exactly as `ros2 run` finds them),
+runs the scenario to its end, stops everything, and prints the metrics from the bag.
+
+A node that dies ends the run with a message naming it; the bag up to that point is closed and
+readable. Ctrl-C stops every child the same way.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+from ament_index_python.packages import get_package_prefix
+
+from amb_core.beam.design import design_beam
+from amb_core.beam.metrics import beam_metrics
+from amb_core.beam.scenario import load_beam_scenario
+from amb_core.config import ConfigError
+
+from .bag_runs import bag_to_run
+from .sim_report import print_scenario, stability_warnings
+
+STOP_TIMEOUT_S = 10.0
+NAMESPACE = "/amb"
+
+
+@dataclass(frozen=True)
+class Executable:
+    package: str
+    name: str
+    node: str
+
+    @property
+    def path(self) -> Path:
+        return Path(get_package_prefix(self.package)) / "lib" / self.package / self.name
+
+
+RECORDER = Executable("amb_bringup", "recorder", "recorder")
+ESTIMATOR = Executable("amb_estimator_node", "estimator", "estimator")
+CONTROLLER = Executable("amb_controller_node", "controller", "controller")
+PLANT = Executable("amb_plant_node", "plant_sim", "plant_sim")
+
+
+def default_estimator(scenario) -> str:
+    return "ekf_saturation" if "ekf_saturation" in scenario.estimators else scenario.estimators[0]
+
+
+def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, record: bool) -> Path:
+    """A ROS 2 parameters file for every node of the run (also usable with `ros2 run ... --params-file`)."""
+    doc = {
+        "/**": {"ros__parameters": {"scenario": str(scenario_file.resolve()), "topic_namespace": NAMESPACE}},
+        "/plant_sim": {"ros__parameters": {"wait_for_subscribers": 2 if record else 1}},
+        "/estimator": {"ros__parameters": {"estimator": estimator}},
+        "/recorder": {"ros__parameters": {"out": str(bag.resolve())}},
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+class Graph:
+    """The child processes of one run, stopped in reverse order of start."""
+
+    def __init__(self, params: Path):
+        self.params = params
+        self.procs: list[tuple[Executable, subprocess.Popen]] = []
+
+    def start(self, exe: Executable) -> None:
+        proc = subprocess.Popen([str(exe.path), "--ros-args", "--params-file", str(self.params)],
+                                env=dict(os.environ), start_new_session=True)
+        self.procs.append((exe, proc))
+
+    def crashed(self, ignore: Executable | None = None) -> tuple[Executable, int] | None:
+        for exe, proc in self.procs:
+            if exe is not ignore and proc.poll() is not None:
+                return exe, proc.returncode
+        return None
+
+    def stop(self, exe: Executable) -> int | None:
+        for e, proc in self.procs:
+            if e is exe:
+                if proc.poll() is None:
+                    # SIGTERM, not SIGINT: a child still importing dies quietly; a running node
+                    # shuts down cleanly through its handler (the recorder closes its file)
+                    proc.send_signal(signal.SIGTERM)
+                try:
+                    return proc.wait(timeout=STOP_TIMEOUT_S)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    return proc.wait()
+        return None
+
+    def stop_all(self) -> None:
+        for exe, _ in reversed(self.procs):
+            self.stop(exe)
+
+
+def run_graph(scenario_file: Path, estimator: str, bag: Path, timeout_s: float | None = None) -> tuple[str, int]:
+    """Run the graph to the end of the scenario. Returns (failure message or '', plant exit code)."""
+    params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator, bag, record=True)
+    graph = Graph(params)
+    failure, code = "", 0
+    try:
+        for exe in (RECORDER, ESTIMATOR, CONTROLLER, PLANT):
+            graph.start(exe)
+        plant = graph.procs[-1][1]
+        start = time.monotonic()
+        while plant.poll() is None:
+            dead = graph.crashed(ignore=PLANT)
+            if dead:
+                failure = f"node {dead[0].node} ({dead[0].package}/{dead[0].name}) exited with status {dead[1]} during the run"
+                break
+            if timeout_s is not None and time.monotonic() - start > timeout_s:
+                failure = f"run exceeded {timeout_s:g} s"
+                break
+            time.sleep(0.05)
+        if not failure:
+            code = plant.returncode
+            if code != 0:
+                failure = f"node plant_sim ({PLANT.package}/{PLANT.name}) exited with status {code}"
+    except KeyboardInterrupt:
+        failure = "interrupted"
+    finally:
+        graph.stop_all()
+    return failure, code
+
+
+def scenario_and_estimator(args):
+    scenario_file = Path(args.scenario)
+    scenario = load_beam_scenario(scenario_file)
+    estimator = args.estimator or default_estimator(scenario)
+    if estimator not in scenario.estimators:
+        raise ConfigError(scenario_file, "estimators", f"--estimator {estimator} is not listed in this scenario")
+    return scenario_file, scenario, estimator
+
+
+def params_main(args) -> int:
+    scenario_file, scenario, estimator = scenario_and_estimator(args)
+    out = Path(args.out or f"runs/{scenario.name}.params.yaml")
+    write_params(out, scenario_file, estimator, out.with_suffix("").with_suffix(".mcap"), record=False)
+    print(out)
+    return 0
+
+
+def main(args) -> int:
+    scenario_file, scenario, estimator = scenario_and_estimator(args)
+    bag = Path(args.out or f"runs/{scenario.name}.mcap")
+    print(f"running {scenario.name} as a node graph ({estimator}), recording to {bag}", file=sys.stderr, flush=True)
+    failure, _ = run_graph(scenario_file, estimator, bag)
+    if failure:
+        print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
+    design = design_beam(scenario.rig, scenario.setup)
+    try:
+        run = bag_to_run(bag, scenario, design, estimator, NAMESPACE, failure)
+    except (ValueError, OSError) as exc:
+        print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)
+        return 1
+    print_scenario(scenario, [run], [beam_metrics(run)], stability_warnings(design, scenario.amplifier))
+    if args.plot:
+        from .plots import plot_beam_runs
+        plot_beam_runs([(scenario, [run])], args.plot)
+        print(f"\nplot written to {args.plot}")
+    print(f"\nbag: {bag} ({len(run.time)} samples)")
+    return 1 if failure else 0

@@ -1,0 +1,38 @@
+"""What a recorded run carries about itself: project version, the scenario and the files it names."""
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import yaml
+
+import amb_core
+
+from .cli_paths import repo_root
+
+
+def project_version() -> str:
+    """Package version, plus the git commit of the checkout when there is one."""
+    try:
+        commit = subprocess.run(["git", "-C", str(repo_root()), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return f"{amb_core.__version__}+{commit}" if commit else amb_core.__version__
+
+
+def run_files(scenario: str) -> list[Path]:
+    """The scenario file and the rig and setups files it names."""
+    if not scenario:
+        return []
+    path = Path(scenario)
+    doc = yaml.safe_load(path.read_text())
+    return [path] + [path.parent / doc[k] for k in ("rig", "setups") if isinstance(doc.get(k), str)]
+
+
+def run_custom_data(scenario: str) -> dict[str, str]:
+    return {"amb_hil_version": project_version(), "scenario": str(scenario)}
+
+
+def run_attachments(scenario: str) -> list[tuple[str, bytes]]:
+    return [(f"config/{p.name}", p.read_bytes()) for p in run_files(scenario)]

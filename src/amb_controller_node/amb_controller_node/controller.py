@@ -1,0 +1,69 @@
+"""controller: amb_core's LQ state feedback as a ROS 2 node.
+
+Answers the state estimate of sample k with the amplifier command of sample k (same `step`),
+following the scenario's reference schedule. An estimate with the wrong state count or a
+NaN/Inf entry is rejected and counted, and the command for that sample is the safe command
+(the bias operating point), never a value computed from bad data. The same estimate again
+(a re-published sample) gets the same command again.
+
+Parameters: scenario (YAML path), topic_namespace (/amb).
+"""
+from __future__ import annotations
+
+from amb_core.beam.closed_loop import make_controller
+from amb_core.beam.linear import operating_command
+from amb_interfaces import msg as amb_msg
+from amb_ros.graph_node import GraphNode
+from amb_ros.messages import Rejected, checked_values, fill
+from amb_ros.node_main import main_for
+from amb_ros.qos import GRAPH_QOS
+from amb_ros.topics import command_topic
+
+REPUBLISH_MEMORY = 8
+
+
+class ControllerNode(GraphNode):
+    def __init__(self):
+        super().__init__("controller")
+        self.controller = make_controller(self.design, self.scenario)
+        self.reference_changes = self.scenario.reference_changes()
+        self.states = self.design.model.A.shape[0]
+        self.safe_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
+        cmd_name, cmd_type = command_topic(self.scenario.amplifier)
+        self.command_type = getattr(amb_msg, cmd_type)
+        self.command_field = "voltage" if cmd_name == "voltage_command" else "current"
+        self.pub = self.create_publisher(self.command_type, self.topic(cmd_name), GRAPH_QOS)
+        self.create_subscription(amb_msg.StateEstimate, self.topic("state_estimate"), self.on_estimate, GRAPH_QOS)
+        self.next_step = 0
+        self.published: dict[int, object] = {}
+
+    def diagnostic_values(self) -> dict[str, str]:
+        return {"next_step": str(self.next_step), "reference": f"{self.controller.reference:.6g}"}
+
+    def on_estimate(self, msg) -> None:
+        k = msg.step
+        if k < self.next_step:
+            if k in self.published:
+                self.counts["duplicate estimates"] += 1
+                self.pub.publish(self.published[k])
+            else:
+                self.reject("estimates", f"estimate: step {k} is in the past (next {self.next_step})")
+            return
+        for j in range(self.next_step, k + 1):   # reference changes of any skipped samples too
+            if j in self.reference_changes:
+                self.controller.set_reference(self.reference_changes[j])
+        try:
+            x_hat = checked_values(msg.state, self.states, "estimate")
+            u = [float(v) for v in self.controller.command(x_hat)]
+        except Rejected as exc:
+            self.reject("estimates", str(exc))
+            u = self.safe_command
+            self.counts["safe commands"] += 1
+        out = fill(self.command_type(**{self.command_field: u}), k, self.sample_time)
+        self.pub.publish(out)
+        self.published[k] = out
+        self.published.pop(k - REPUBLISH_MEMORY, None)
+        self.next_step = k + 1
+
+
+main = main_for(ControllerNode)

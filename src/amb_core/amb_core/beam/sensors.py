@@ -1,0 +1,45 @@
+"""The rig's sensors as the estimator sees them: the angle and both coil currents with seeded
+Gaussian noise (standard deviations from the estimator design's R, paper 000 eqs. (23)-(24));
+Hall-sensor flux densities and applied voltages as the plant reports them.
+
+One `BeamSensors` object draws the noise of every sample in order, so an offline run and a
+graph run of the same scenario see the same noise sequence.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import BeamDesign, output_scales
+from .plant import BeamSample
+
+
+@dataclass(frozen=True)
+class BeamReading:
+    theta: float
+    currents: tuple[float, float]
+    flux_densities: tuple[float, float]
+    voltages: tuple[float, float]
+
+    def measurement(self, outputs: int) -> np.ndarray:
+        """Estimator measurement vector y = (theta[, i1, i2])."""
+        return np.array([self.theta, *self.currents][:outputs])
+
+
+def sensor_noise_std(design: BeamDesign) -> tuple[float, float]:
+    """(angle, current) noise std: the design's R; a design that does not measure the currents
+    (current2) leaves them noise-free."""
+    std = np.array(design.setup.estimator_measurement_std) * output_scales(design.rig, design.setup.configuration)
+    return float(std[0]), float(std[1]) if std.size > 1 else 0.0
+
+
+class BeamSensors:
+    def __init__(self, angle_std: float, current_std: float, seed: int, enabled: bool = True):
+        self.std = np.array([angle_std, current_std, current_std]) if enabled else np.zeros(3)
+        self.rng = np.random.default_rng(seed)
+
+    def read(self, sample: BeamSample) -> BeamReading:
+        n = self.rng.standard_normal(3) * self.std
+        return BeamReading(sample.theta + n[0], (sample.currents[0] + n[1], sample.currents[1] + n[2]),
+                           sample.flux_densities, sample.voltages)

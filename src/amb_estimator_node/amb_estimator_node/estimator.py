@@ -1,0 +1,103 @@
+"""estimator: any amb_core beam estimator as a ROS 2 node.
+
+Sample k is estimated once the angle (and the coil currents, where the design measures them) of
+sample k and the command of sample k-1 have all arrived, whatever order DDS delivers them in.
+The same sensor sample again (a plant re-publication) gets the estimate already computed for it.
+Malformed messages (wrong length, NaN/Inf, a step from the past that was never estimated) are
+rejected and counted on /diagnostics; they never reach the filter.
+
+Parameters: scenario (YAML path), estimator (steady_state | ekf_saturation | ekf_classical),
+topic_namespace (/amb).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from amb_core.beam.estimation import BeamEstimator
+from amb_core.config import ConfigError
+from amb_interfaces import msg as amb_msg
+from amb_ros.graph_node import GraphNode
+from amb_ros.messages import Rejected, checked_values, fill
+from amb_ros.node_main import main_for
+from amb_ros.qos import GRAPH_QOS
+from amb_ros.topics import command_topic
+
+REPUBLISH_MEMORY = 8   # estimates kept for answering re-published samples
+
+
+class EstimatorNode(GraphNode):
+    def __init__(self):
+        super().__init__("estimator")
+        self.estimator_name = self.declare_parameter("estimator", "ekf_saturation").value
+        if self.estimator_name not in self.scenario.estimators:
+            raise ConfigError(self.scenario.source, "estimators",
+                              f"estimator {self.estimator_name!r} (ROS parameter) is not listed in this scenario")
+        self.outputs = self.design.model.C.shape[0]
+        self.estimator = None
+        self.next_step = 0
+        self.angles: dict[int, float] = {}
+        self.currents: dict[int, list[float]] = {}
+        self.commands: dict[int, list[float]] = {}
+        self.published: dict[int, object] = {}
+        self.pub = self.create_publisher(amb_msg.StateEstimate, self.topic("state_estimate"), GRAPH_QOS)
+        self.create_subscription(amb_msg.Angle, self.topic("angle"), self.on_angle, GRAPH_QOS)
+        if self.outputs > 1:
+            self.create_subscription(amb_msg.CoilCurrent, self.topic("current"), self.on_current, GRAPH_QOS)
+        cmd_name, cmd_type = command_topic(self.scenario.amplifier)
+        self.command_field = "voltage" if cmd_name == "voltage_command" else "current"
+        self.create_subscription(getattr(amb_msg, cmd_type), self.topic(cmd_name), self.on_command, GRAPH_QOS)
+
+    def diagnostic_values(self) -> dict[str, str]:
+        return {"estimator": self.estimator_name, "next_step": str(self.next_step)}
+
+    def accept(self, store: dict, msg, values, what: str, is_sensor: bool) -> None:
+        k = msg.step
+        if is_sensor and k < self.next_step:
+            if k in self.published:             # re-published sample: answer it again
+                self.counts["duplicate samples"] += 1
+                self.pub.publish(self.published[k])
+            else:
+                self.reject(what, f"{what}: step {k} is in the past (next {self.next_step})")
+            return
+        try:
+            store[k] = values()
+        except Rejected as exc:
+            self.reject(what, str(exc))
+            return
+        self.process()
+
+    def on_angle(self, msg) -> None:
+        self.accept(self.angles, msg, lambda: checked_values(msg.angle, 1, "angle")[0], "angle", True)
+
+    def on_current(self, msg) -> None:
+        self.accept(self.currents, msg, lambda: checked_values(msg.current, 2, "current"), "current", True)
+
+    def on_command(self, msg) -> None:
+        self.accept(self.commands, msg, lambda: checked_values(getattr(msg, self.command_field), 2, "command"),
+                    "command", False)
+
+    def ready(self, k: int) -> bool:
+        return (k in self.angles and (self.outputs == 1 or k in self.currents)
+                and (k == 0 or k - 1 in self.commands))
+
+    def process(self) -> None:
+        while self.ready(self.next_step):
+            k = self.next_step
+            y = np.array([self.angles.pop(k), *self.currents.pop(k, [])][:self.outputs])
+            u_prev = self.commands.pop(k - 1, None)
+            if self.estimator is None:
+                self.estimator = BeamEstimator(self.estimator_name, self.design, self.scenario.amplifier, y)
+            est = self.estimator.step(y, u_prev)
+            msg = fill(amb_msg.StateEstimate(
+                estimator=self.estimator_name, state_names=list(self.design.model.state_names),
+                state=est.state.tolist(),
+                covariance=[] if est.covariance is None else est.covariance.ravel().tolist(),
+                innovation=np.asarray(est.innovation).tolist(), nis=float(est.nis)), k, self.sample_time)
+            self.pub.publish(msg)
+            self.published[k] = msg
+            self.published.pop(k - REPUBLISH_MEMORY, None)
+            self.counts["estimates"] += 1
+            self.next_step = k + 1
+
+
+main = main_for(EstimatorNode)

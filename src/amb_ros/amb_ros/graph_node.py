@@ -1,0 +1,67 @@
+"""Base of the AMB HIL nodes: scenario parameter, topic names, counters on /diagnostics."""
+from __future__ import annotations
+
+from collections import Counter
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+from amb_core.beam.design import design_beam
+from amb_core.beam.scenario import load_beam_scenario
+from amb_core.config import ConfigError
+
+from .qos import DIAGNOSTICS_QOS
+from .topics import DIAGNOSTICS_TOPIC, full_name
+
+DIAGNOSTICS_PERIOD_S = 1.0
+
+
+class GraphNode(Node):
+    """Loads the scenario named by parameter `scenario` (the same YAML the offline sim reads)."""
+
+    def __init__(self, name: str):
+        super().__init__(name)
+        path = self.declare_parameter("scenario", "").value
+        if not path:
+            raise ConfigError("<ros parameters>", f"{name}.scenario", "missing parameter (path of a scenario YAML)")
+        self.namespace = self.declare_parameter("topic_namespace", "/amb").value
+        self.scenario = load_beam_scenario(path)
+        self.design = design_beam(self.scenario.rig, self.scenario.setup)
+        self.sample_time = self.scenario.setup.sample_time
+        self.counts: Counter[str] = Counter()
+        self.last_problem = ""
+        self.exit_code: int | None = None
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
+
+    def topic(self, relative: str) -> str:
+        return full_name(self.namespace, relative)
+
+    def reject(self, what: str, reason: str) -> None:
+        self.counts[f"rejected {what}"] += 1
+        self.last_problem = reason
+
+    def diagnostic_values(self) -> dict[str, str]:
+        return {}
+
+    def publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(name=self.get_name(), hardware_id=self.scenario.rig.name)
+        problems = sum(v for k, v in self.counts.items() if k.startswith("rejected"))
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+        status.message = f"{problems} messages rejected, last: {self.last_problem}" if problems else "ok"
+        values = {k: str(v) for k, v in sorted(self.counts.items())}
+        values.update(self.diagnostic_values())
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(msg)
+
+    def finish(self, code: int = 0) -> None:
+        self.publish_diagnostics()
+        self.exit_code = code
+
+    def drain(self, executor) -> None:
+        """Called once after the main loop ends, before close()."""
+
+    def close(self) -> None:
+        """Called once when the process ends."""

@@ -1,0 +1,18 @@
+from setuptools import find_packages, setup
+
+PACKAGE = "amb_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    description="ROS glue shared by the AMB HIL nodes: topic names, QoS, parameters, message conversion, the node main loop.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": []},
+)

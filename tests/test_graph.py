@@ -1,0 +1,125 @@
+"""The node graph over real rclpy / Fast DDS (loopback): every executable found through the ament
+index, a lockstep run equal to the offline loop, deterministic, nothing lost, faults contained."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from mcap.reader import make_reader
+
+from amb_bringup.bag_runs import bag_to_run, read_by_step
+from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, RECORDER, run_graph
+from amb_core.beam.closed_loop import run_beam
+from amb_core.beam.design import design_beam
+from amb_core.beam.scenario import load_beam_scenario
+from amb_interfaces import msg as amb_msg
+from amb_ros.qos import GRAPH_QOS
+from helpers import short_scenario
+
+EXECUTABLES = [PLANT, ESTIMATOR, CONTROLLER, RECORDER]
+
+
+@pytest.mark.parametrize("exe", EXECUTABLES, ids=[e.name for e in EXECUTABLES])
+def test_executable_is_where_ros2_run_finds_it_and_rejects_a_missing_scenario(exe):
+    assert exe.path.is_file() and os.access(exe.path, os.X_OK)
+    if exe is RECORDER:
+        return
+    proc = subprocess.run([str(exe.path)], capture_output=True, text=True, timeout=60, env=dict(os.environ))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"{exe.node}.scenario: missing parameter" in lines[0], proc.stderr
+
+
+@pytest.fixture(scope="module")
+def voltage_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("graph")
+    scenario_file = short_scenario(tmp, "beam_voltage", duration=0.01, step_time=0.005)
+    bag = tmp / "run.mcap"
+    failure, code = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120)
+    assert failure == "" and code == 0
+    return scenario_file, bag
+
+
+def test_lockstep_graph_equals_the_offline_run(voltage_run):
+    scenario_file, bag = voltage_run
+    scenario = load_beam_scenario(scenario_file)
+    design = design_beam(scenario.rig, scenario.setup)
+    offline = run_beam(scenario, "ekf_saturation", design)
+    graph = bag_to_run(bag, scenario, design, "ekf_saturation")
+    assert len(graph.time) == len(offline.time) == scenario.steps + 1
+    for field in ("true_state", "true_currents", "flux_density", "voltage", "measurement", "estimate", "command"):
+        a, b = getattr(graph, field), getattr(offline, field)
+        scale = np.maximum(np.abs(b).max(axis=0), 1e-30)
+        assert np.all(np.abs(a - b) <= 1e-9 * scale), field
+
+
+def test_every_published_sample_is_in_the_bag(voltage_run):
+    scenario_file, bag = voltage_run
+    steps = load_beam_scenario(scenario_file).steps
+    topics = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "voltage", "sim/true_state",
+                                       "state_estimate", "voltage_command")}
+    data = read_by_step(bag, topics)
+    for t, by_step in data.items():
+        assert sorted(by_step) == list(range(steps + 1)), t
+    with open(bag, "rb") as f:
+        summary = make_reader(f).get_summary()
+    counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
+    for t in topics.values():
+        assert counts[t] >= steps + 1, t   # re-published samples (stall recovery) may add copies
+    assert counts["/clock"] >= steps + 1
+
+
+def test_same_seed_gives_identical_message_values(voltage_run, tmp_path):
+    scenario_file, first = voltage_run
+    second = tmp_path / "again.mcap"
+    failure, _ = run_graph(scenario_file, "ekf_saturation", second, timeout_s=120)
+    assert failure == ""
+    topics = {t: f"/amb/{t}" for t in ("angle", "current", "state_estimate", "voltage_command", "sim/true_state")}
+    a, b = read_by_step(first, topics), read_by_step(second, topics)
+    for t in topics:
+        assert a[t].keys() == b[t].keys()
+        for k in a[t]:
+            fa, fb = a[t][k], b[t][k]
+            for name in ("angle", "current", "state", "voltage", "covariance", "innovation"):
+                if hasattr(fa, name):
+                    assert list(getattr(fa, name)) == list(getattr(fb, name)), (t, k, name)
+
+
+def test_a_node_that_dies_ends_the_run_with_its_name_and_a_readable_bag(tmp_path):
+    scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.2, step_time=0.1)
+    bag = tmp_path / "crash.mcap"
+    result = {}
+
+    def run():
+        result["out"] = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120)
+
+    rclpy.init()
+    node = rclpy.create_node("crash_watcher")
+    steps = []
+    node.create_subscription(amb_msg.StateEstimate, "/amb/state_estimate", lambda m: steps.append(m.step), GRAPH_QOS)
+    worker = threading.Thread(target=run)
+    worker.start()
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(steps) < 200:   # the run is well under way
+            rclpy.spin_once(node, timeout_sec=0.05)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    assert len(steps) >= 200
+    pids = subprocess.run(["pgrep", "-f", str(ESTIMATOR.path)], capture_output=True, text=True).stdout.split()
+    assert len(pids) == 1
+    os.kill(int(pids[0]), signal.SIGKILL)
+    worker.join(timeout=120)
+    failure, _ = result["out"]
+    assert "node estimator" in failure and "exited with status" in failure
+    with open(bag, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_summary() is not None
+        assert sum(1 for _ in reader.iter_messages(topics=["/amb/angle"])) > 0

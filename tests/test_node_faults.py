@@ -1,0 +1,100 @@
+"""Malformed input reaching a node is rejected, counted on /diagnostics, and never becomes a command."""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import time
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+
+from amb_core.beam.linear import operating_command
+from amb_core.beam.scenario import load_beam_scenario
+from amb_bringup.graph_run import CONTROLLER, ESTIMATOR
+from amb_interfaces import msg as amb_msg
+from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS
+from helpers import CONFIG
+
+SCENARIO = CONFIG / "scenarios" / "beam_voltage.yaml"
+
+
+@pytest.fixture
+def ros_node():
+    rclpy.init()
+    node = rclpy.create_node("fault_injector")
+    yield node
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def start(exe, namespace, *extra):
+    return subprocess.Popen([str(exe.path), "--ros-args", "-p", f"scenario:={SCENARIO}",
+                             "-p", f"topic_namespace:={namespace}", *extra], env=dict(os.environ))
+
+
+def spin_until(node, predicate, timeout=20.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not predicate():
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return predicate()
+
+
+def diagnostics_of(node, name, store):
+    def on_diag(msg):
+        for s in msg.status:
+            if s.name == name:
+                store.update({kv.key: kv.value for kv in s.values})
+    return node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, DIAGNOSTICS_QOS)
+
+
+def stamped(msg, step):
+    msg.step = step
+    return msg
+
+
+def test_estimator_rejects_nan_and_wrong_length_and_estimates_good_data(ros_node):
+    ns = f"/amb_fault_{os.getpid()}_e"
+    proc = start(ESTIMATOR, ns, "-p", "estimator:=steady_state")
+    try:
+        estimates, diag = [], {}
+        ros_node.create_subscription(amb_msg.StateEstimate, f"{ns}/state_estimate", estimates.append, GRAPH_QOS)
+        diagnostics_of(ros_node, "estimator", diag)
+        angle = ros_node.create_publisher(amb_msg.Angle, f"{ns}/angle", GRAPH_QOS)
+        current = ros_node.create_publisher(amb_msg.CoilCurrent, f"{ns}/current", GRAPH_QOS)
+        assert spin_until(ros_node, lambda: angle.get_subscription_count() and current.get_subscription_count())
+        angle.publish(stamped(amb_msg.Angle(angle=[math.nan]), 0))
+        current.publish(stamped(amb_msg.CoilCurrent(current=[2.0, 2.0, 2.0]), 0))
+        assert spin_until(ros_node, lambda: int(diag.get("rejected angle", 0)) >= 1
+                          and int(diag.get("rejected current", 0)) >= 1)
+        assert estimates == []
+        angle.publish(stamped(amb_msg.Angle(angle=[1e-3]), 0))
+        current.publish(stamped(amb_msg.CoilCurrent(current=[2.0, 2.0]), 0))
+        assert spin_until(ros_node, lambda: len(estimates) == 1)
+        assert estimates[0].step == 0 and all(math.isfinite(v) for v in estimates[0].state)
+    finally:
+        proc.terminate()
+        assert proc.wait(timeout=20) == 0
+
+
+def test_controller_answers_a_bad_estimate_with_the_safe_command(ros_node):
+    ns = f"/amb_fault_{os.getpid()}_c"
+    proc = start(CONTROLLER, ns)
+    try:
+        commands, diag = [], {}
+        ros_node.create_subscription(amb_msg.VoltageCommand, f"{ns}/voltage_command", commands.append, GRAPH_QOS)
+        diagnostics_of(ros_node, "controller", diag)
+        est = ros_node.create_publisher(amb_msg.StateEstimate, f"{ns}/state_estimate", GRAPH_QOS)
+        assert spin_until(ros_node, lambda: est.get_subscription_count() > 0)
+        est.publish(stamped(amb_msg.StateEstimate(state=[0.0, math.inf, 2.0, 2.0]), 0))
+        est.publish(stamped(amb_msg.StateEstimate(state=[0.0, 0.0]), 1))
+        assert spin_until(ros_node, lambda: len(commands) == 2 and int(diag.get("rejected estimates", 0)) == 2)
+        rig = load_beam_scenario(SCENARIO).rig
+        from amb_core.amplifier import AmplifierMode
+        safe = list(operating_command(rig, AmplifierMode.VOLTAGE))
+        assert [list(c.voltage) for c in commands] == [safe, safe]
+        assert [c.step for c in commands] == [0, 1]
+    finally:
+        proc.send_signal(2)
+        assert proc.wait(timeout=20) == 0
