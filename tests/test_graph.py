@@ -123,3 +123,32 @@ def test_a_node_that_dies_ends_the_run_with_its_name_and_a_readable_bag(tmp_path
         reader = make_reader(f)
         assert reader.get_summary() is not None
         assert sum(1 for _ in reader.iter_messages(topics=["/amb/angle"])) > 0
+
+
+def test_offline_sim_writes_the_same_bag_as_the_graph(voltage_run, tmp_path):
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+
+    from amb_bringup.cli import main
+    scenario_file, graph_bag = voltage_run
+    offline_bag = tmp_path / "offline.mcap"
+    assert main(["sim", str(scenario_file), "--estimator", "ekf_saturation", "--out", str(offline_bag)]) == 0
+    topics = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "voltage", "sim/true_state",
+                                       "state_estimate", "voltage_command")}
+    a, b = read_by_step(graph_bag, topics), read_by_step(offline_bag, topics)
+    fields = ("angle", "current", "flux_density", "voltage", "state", "state_names", "covariance", "innovation", "nis",
+              "estimator")
+    for t in topics:
+        assert a[t].keys() == b[t].keys(), t
+        for k in a[t]:
+            for f in fields:
+                if hasattr(a[t][k], f):
+                    va, vb = getattr(a[t][k], f), getattr(b[t][k], f)
+                    assert (list(va) if isinstance(va, (list, tuple)) else va) == \
+                        (list(vb) if isinstance(vb, (list, tuple)) else vb), (t, k, f)
+    with AnyReader([Path(offline_bag)]) as reader:   # the second independent reader
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert counts["/amb/state_estimate"] == len(a["state_estimate"])
+        for conn, _, raw in reader.messages(connections=[c for c in reader.connections if c.topic == "/amb/angle"]):
+            reader.deserialize(raw, conn.msgtype)

@@ -82,6 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", nargs="+", help="scenario file(s), e.g. config/scenarios/beam_current4.yaml")
     s.add_argument("--estimator", action="append", help="run only this estimator (repeatable)")
     s.add_argument("--plot", help="write a PNG of angle and coil currents over time")
+    s.add_argument("--out", help="record the run to this .mcap, as `run` does (one per estimator: <stem>_<estimator>.mcap)")
     s.add_argument("--json", action="store_true", help="print JSON instead of tables")
     s.set_defaults(func=cmd_sim)
 
@@ -100,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     m = sub.add_parser("demo", help="the beam lift-up of paper 000 §4: metrics table and runs/demo.png")
     m.add_argument("--plot", help="PNG path (default runs/demo.png)")
-    m.set_defaults(func=cmd_demo, estimator=None, json=False)
+    m.set_defaults(func=cmd_demo, estimator=None, json=False, out=None)
 
     r = sub.add_parser("reproduce", help="print our figures beside paper 000's (Table 2, lift-up minimum angles)")
     r.add_argument("--json", action="store_true")

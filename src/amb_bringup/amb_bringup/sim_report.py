@@ -42,7 +42,15 @@ class Progress:
             print("\r" + " " * (len(self.label) + 6) + "\r", end="", file=sys.stderr, flush=True)
 
 
-def run_scenario(path: str, only: list[str] | None):
+def bag_path(out: str | None, estimator: str, several: bool) -> Path | None:
+    """--out names the bag; with several estimators each gets <stem>_<estimator>.mcap."""
+    if not out:
+        return None
+    p = Path(out)
+    return p.with_name(f"{p.stem}_{estimator}{p.suffix}") if several else p
+
+
+def run_scenario(path: str, only: list[str] | None, out: str | None = None):
     scenario = load_beam_scenario(path)
     names = list(only) if only else list(scenario.estimators)
     for name in names:
@@ -52,7 +60,16 @@ def run_scenario(path: str, only: list[str] | None):
     runs = []
     for name in names:
         progress = Progress(f"{scenario.name} / {name}")
-        runs.append(run_beam(scenario, name, design, progress))
+        bag = bag_path(out, name, len(names) > 1)
+        recorder = None
+        if bag is not None:
+            from .offline_bag import OfflineRecorder
+            recorder = OfflineRecorder(bag, scenario, name, design.model.state_names)
+        try:
+            runs.append(run_beam(scenario, name, design, progress, recorder))
+        finally:
+            if recorder is not None:
+                recorder.close()
         progress.close()
     return scenario, design, runs
 
@@ -72,8 +89,11 @@ def stability_warnings(design, amplifier) -> list[str]:
 def main(args) -> int:
     results = []
     all_runs = []
+    out = getattr(args, "out", None)
+    if out and len(args.scenario) > 1:
+        raise ConfigError(args.scenario[1], "", "--out records one scenario; give one scenario file")
     for path in args.scenario:
-        scenario, design, runs = run_scenario(path, args.estimator)
+        scenario, design, runs = run_scenario(path, args.estimator, out)
         metrics = [beam_metrics(r) for r in runs]
         warnings = stability_warnings(design, scenario.amplifier)
         results.append({"scenario": scenario.name, "file": str(path), "setup": scenario.setup.name,

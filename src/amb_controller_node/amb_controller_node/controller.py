@@ -14,7 +14,8 @@ from amb_core.beam.closed_loop import make_controller
 from amb_core.beam.linear import operating_command
 from amb_interfaces import msg as amb_msg
 from amb_ros.graph_node import GraphNode
-from amb_ros.messages import Rejected, checked_values, fill
+from amb_ros.beam_messages import command_message
+from amb_ros.messages import Rejected, checked_values
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
 from amb_ros.topics import command_topic
@@ -30,9 +31,7 @@ class ControllerNode(GraphNode):
         self.states = self.design.model.A.shape[0]
         self.safe_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
         cmd_name, cmd_type = command_topic(self.scenario.amplifier)
-        self.command_type = getattr(amb_msg, cmd_type)
-        self.command_field = "voltage" if cmd_name == "voltage_command" else "current"
-        self.pub = self.create_publisher(self.command_type, self.topic(cmd_name), GRAPH_QOS)
+        self.pub = self.create_publisher(getattr(amb_msg, cmd_type), self.topic(cmd_name), GRAPH_QOS)
         self.create_subscription(amb_msg.StateEstimate, self.topic("state_estimate"), self.on_estimate, GRAPH_QOS)
         self.next_step = 0
         self.published: dict[int, object] = {}
@@ -59,7 +58,7 @@ class ControllerNode(GraphNode):
             self.reject("estimates", str(exc))
             u = self.safe_command
             self.counts["safe commands"] += 1
-        out = fill(self.command_type(**{self.command_field: u}), k, self.sample_time)
+        _, out = command_message(self.scenario.amplifier, k, self.sample_time, u)
         self.pub.publish(out)
         self.published[k] = out
         self.published.pop(k - REPUBLISH_MEMORY, None)

@@ -17,7 +17,8 @@ from amb_core.beam.estimation import BeamEstimator
 from amb_core.config import ConfigError
 from amb_interfaces import msg as amb_msg
 from amb_ros.graph_node import GraphNode
-from amb_ros.messages import Rejected, checked_values, fill
+from amb_ros.beam_messages import command_field, estimate_message
+from amb_ros.messages import Rejected, checked_values
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
 from amb_ros.topics import command_topic
@@ -44,7 +45,7 @@ class EstimatorNode(GraphNode):
         if self.outputs > 1:
             self.create_subscription(amb_msg.CoilCurrent, self.topic("current"), self.on_current, GRAPH_QOS)
         cmd_name, cmd_type = command_topic(self.scenario.amplifier)
-        self.command_field = "voltage" if cmd_name == "voltage_command" else "current"
+        self.command_field = command_field(self.scenario.amplifier)
         self.create_subscription(getattr(amb_msg, cmd_type), self.topic(cmd_name), self.on_command, GRAPH_QOS)
 
     def diagnostic_values(self) -> dict[str, str]:
@@ -88,11 +89,7 @@ class EstimatorNode(GraphNode):
             if self.estimator is None:
                 self.estimator = BeamEstimator(self.estimator_name, self.design, self.scenario.amplifier, y)
             est = self.estimator.step(y, u_prev)
-            msg = fill(amb_msg.StateEstimate(
-                estimator=self.estimator_name, state_names=list(self.design.model.state_names),
-                state=est.state.tolist(),
-                covariance=[] if est.covariance is None else est.covariance.ravel().tolist(),
-                innovation=np.asarray(est.innovation).tolist(), nis=float(est.nis)), k, self.sample_time)
+            msg = estimate_message(k, self.sample_time, self.estimator_name, self.design.model.state_names, est)
             self.pub.publish(msg)
             self.published[k] = msg
             self.published.pop(k - REPUBLISH_MEMORY, None)

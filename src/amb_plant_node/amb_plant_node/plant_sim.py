@@ -17,14 +17,14 @@ import time
 from rosgraph_msgs.msg import Clock
 
 from amb_core.beam.closed_loop import make_sensors
-from amb_core.beam.linear import operating_command
 from amb_core.beam.plant import BeamPlant
 from amb_interfaces import msg as amb_msg
 from amb_ros.graph_node import GraphNode
-from amb_ros.messages import Rejected, checked_values, fill, stamp
+from amb_ros.beam_messages import command_field, sensor_messages
+from amb_ros.messages import Rejected, checked_values
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
-from amb_ros.topics import CLOCK_TOPIC, command_topic
+from amb_ros.topics import CLOCK_TOPIC, SENSOR_TOPICS, command_topic
 
 EXIT_STALLED = 3
 PROGRESS_PERIOD_S = 2.0
@@ -41,7 +41,6 @@ class PlantSimNode(GraphNode):
         self.plant = BeamPlant(sc.rig, sc.amplifier, self.sample_time, sc.plant_substeps)
         self.plant.reset(sc.initial_angle)
         self.sensors = make_sensors(self.design, sc)
-        self.state_names = list(self.plant.state_names) + ["current_1[A]", "current_2[A]"]
         self.last_step = sc.steps
         self.step = -1                 # sample published last; -1 before the start
         self.started = False
@@ -49,15 +48,13 @@ class PlantSimNode(GraphNode):
         self.last_publish = 0.0
         self.last_progress = time.monotonic()
         self.pubs = {name: self.create_publisher(getattr(amb_msg, t), self.topic(name), GRAPH_QOS)
-                     for name, t in (("angle", "Angle"), ("current", "CoilCurrent"), ("flux_density", "FluxDensity"),
-                                     ("voltage", "CoilVoltage"), ("sim/true_state", "TrueState"))}
-        self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, GRAPH_QOS)
+                     for name, t in SENSOR_TOPICS.items()}
+        self.pubs[CLOCK_TOPIC] = self.create_publisher(Clock, CLOCK_TOPIC, GRAPH_QOS)
         cmd_name, cmd_type = command_topic(sc.amplifier)
         self.command_type = getattr(amb_msg, cmd_type)
-        self.command_field = "voltage" if cmd_name == "voltage_command" else "current"
+        self.command_field = command_field(sc.amplifier)
         self.create_subscription(self.command_type, self.topic(cmd_name), self.on_command, GRAPH_QOS)
         self.command_topic = self.topic(cmd_name)
-        self.safe_command = list(operating_command(sc.rig, sc.amplifier))
         self.create_timer(0.02, self.watchdog)
         self.outbox: list = []
 
@@ -71,20 +68,9 @@ class PlantSimNode(GraphNode):
     def sample_messages(self, k: int) -> list:
         """Messages of sample k, built once (a re-publication sends the same values)."""
         sample = self.plant.sample()
-        reading = self.sensors.read(sample)
         truth = list(self.plant.state) + list(sample.currents)
-        msgs = [
-            (self.pubs["sim/true_state"], fill(amb_msg.TrueState(state_names=self.state_names, state=truth), k,
-                                               self.sample_time)),
-            (self.pubs["voltage"], fill(amb_msg.CoilVoltage(voltage=list(reading.voltages)), k, self.sample_time)),
-            (self.pubs["flux_density"], fill(amb_msg.FluxDensity(flux_density=list(reading.flux_densities)), k,
-                                             self.sample_time)),
-            (self.pubs["current"], fill(amb_msg.CoilCurrent(current=list(reading.currents)), k, self.sample_time)),
-            (self.pubs["angle"], fill(amb_msg.Angle(angle=[reading.theta]), k, self.sample_time)),
-        ]
-        if self.publish_clock:
-            msgs.insert(0, (self.clock_pub, Clock(clock=stamp(k, self.sample_time))))
-        return msgs
+        return [(self.pubs[topic], msg) for topic, msg in
+                sensor_messages(k, self.sample_time, truth, self.sensors.read(sample), self.publish_clock)]
 
     def publish_sample(self, k: int) -> None:
         self.step = k

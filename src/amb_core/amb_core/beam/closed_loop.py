@@ -53,7 +53,9 @@ def make_controller(design: BeamDesign, scenario: BeamScenario) -> LQStateFeedba
 
 
 def run_beam(scenario: BeamScenario, estimator_name: str, design: BeamDesign | None = None,
-             progress=None) -> BeamRun:
+             progress=None, on_sample=None) -> BeamRun:
+    """One closed-loop run. `on_sample(k, truth, reading, estimate, command)` sees every sample
+    as the graph's topics carry it (truth = plant state + true coil currents), for recording."""
     design = design or design_beam(scenario.rig, scenario.setup)
     dt = scenario.setup.sample_time
     n = scenario.steps + 1
@@ -75,7 +77,8 @@ def run_beam(scenario: BeamScenario, estimator_name: str, design: BeamDesign | N
         if k in reference_changes:
             controller.set_reference(reference_changes[k])
         s = plant.sample()
-        y = sensors.read(s).measurement(n_y)
+        reading = sensors.read(s)
+        y = reading.measurement(n_y)
         try:
             if estimator is None:
                 estimator = BeamEstimator(estimator_name, design, scenario.amplifier, y)
@@ -89,6 +92,8 @@ def run_beam(scenario: BeamScenario, estimator_name: str, design: BeamDesign | N
             break
         rec["x"][k], rec["i"][k], rec["b"][k], rec["v"][k] = plant.state, s.currents, s.flux_densities, s.voltages
         rec["y"][k], rec["xh"][k], rec["u"][k], rec["r"][k] = y, est.state, u, controller.reference
+        if on_sample is not None:
+            on_sample(k, [*plant.state, *s.currents], reading, est, u)
         plant.step(u)
         u_prev = u
         if progress is not None:

@@ -1,0 +1,56 @@
+"""`amb-hil sim --out`: an offline run recorded in the same layout as a graph run's bag (same
+topics, types, QoS and rosbag2 records), so every tool reads either. Log time = plant time."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ament_index_python.packages import get_package_share_directory
+from rclpy.serialization import serialize_message
+
+from amb_ros.beam_messages import command_message, estimate_message, sensor_messages
+from amb_ros.qos import GRAPH_QOS
+from amb_ros.topics import full_name, graph_topics
+
+from .bag import BagWriter
+from .run_config import run_attachments, run_custom_data
+
+NAMESPACE = "/amb"
+
+
+def type_hash(type_name: str) -> str:
+    """RIHS01 hash of a message type, from the type description rosidl generated at build time."""
+    pkg, _, name = type_name.split("/")
+    path = Path(get_package_share_directory(pkg)) / "msg" / f"{name}.json"
+    hashes = json.loads(path.read_text())["type_hashes"]
+    return next(h["hash_string"] for h in hashes if h["type_name"] == type_name)
+
+
+class OfflineRecorder:
+    """The `on_sample` hook of `run_beam`, writing each sample's messages into a bag."""
+
+    def __init__(self, path: Path, scenario, estimator: str, state_names):
+        self.scenario, self.estimator, self.state_names = scenario, estimator, list(state_names)
+        self.dt = scenario.setup.sample_time
+        self.types = graph_topics(NAMESPACE)
+        self.writer = BagWriter(path, custom_data={**run_custom_data(scenario.source), "mode": "offline"})
+        for name, data in run_attachments(scenario.source):
+            self.writer.attach(name, data)
+        self.registered: set[str] = set()
+
+    def _write(self, relative: str, msg, k: int) -> None:
+        topic = full_name(NAMESPACE, relative)
+        if topic not in self.registered:
+            self.writer.add_topic(topic, self.types[topic], qos_profiles=[GRAPH_QOS], type_hash=type_hash(self.types[topic]))
+            self.registered.add(topic)
+        t = int(round(k * self.dt * 1e9))
+        self.writer.write(topic, serialize_message(msg), t, t)
+
+    def __call__(self, k, truth, reading, estimate, command) -> None:
+        for topic, msg in sensor_messages(k, self.dt, truth, reading):
+            self._write(topic, msg, k)
+        self._write("state_estimate", estimate_message(k, self.dt, self.estimator, self.state_names, estimate), k)
+        self._write(*command_message(self.scenario.amplifier, k, self.dt, command), k)
+
+    def close(self) -> None:
+        self.writer.close()
