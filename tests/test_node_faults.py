@@ -98,3 +98,29 @@ def test_controller_answers_a_bad_estimate_with_the_safe_command(ros_node):
     finally:
         proc.send_signal(2)
         assert proc.wait(timeout=20) == 0
+
+
+def test_plant_watchdog_republishes_a_stalled_sample_then_gives_up(ros_node):
+    from amb_bringup.graph_run import PLANT
+    ns = f"/amb_fault_{os.getpid()}_p"
+    proc = subprocess.Popen([str(PLANT.path), "--ros-args", "-p", f"scenario:={SCENARIO}", "-p", f"topic_namespace:={ns}",
+                             "-p", "stall_timeout:=0.05", "-p", "max_stall_retries:=5"],
+                            env=dict(os.environ), stderr=subprocess.PIPE, text=True)
+    try:
+        copies = {}
+        cmd = ros_node.create_publisher(amb_msg.VoltageCommand, f"{ns}/voltage_command", GRAPH_QOS)
+        safe = [4.0, 4.0]
+
+        def on_angle(msg):
+            copies[msg.step] = copies.get(msg.step, 0) + 1
+            if msg.step == 0 and copies[0] == 3:      # answer sample 0 only at its second re-publication
+                cmd.publish(stamped(amb_msg.VoltageCommand(voltage=safe), 0))
+
+        ros_node.create_subscription(amb_msg.Angle, f"{ns}/angle", on_angle, GRAPH_QOS)
+        assert spin_until(ros_node, lambda: proc.poll() is not None, timeout=30)
+        assert proc.returncode == 3
+        assert copies == {0: 3, 1: 6}                 # sample 1: first publication + 5 re-publications
+        assert "giving up" in proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
