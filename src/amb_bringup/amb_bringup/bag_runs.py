@@ -33,15 +33,24 @@ def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
                                                    "state_estimate", cmd)}
     data = read_by_step(path, topics)
     commands = data[cmd]
-    steps = sorted(set(data["sim/true_state"]) & set(data["state_estimate"]) & set(commands))
+    steps = sorted(data["sim/true_state"])
     n = len(steps)
-    if steps != list(range(n)):
-        raise ValueError(f"{path}: samples missing from the recording (have {n}, last step {steps[-1] if steps else None})")
+    if steps != list(range(n)) or not all(set(steps) <= set(data[t]) for t in ("angle", "current", "flux_density", "voltage")):
+        raise ValueError(f"{path}: plant samples missing from the recording (have {n}, "
+                         f"last step {steps[-1] if steps else None})")
     n_y = design.model.C.shape[0]
     field = "voltage" if cmd == "voltage_command" else "current"
     truth = np.array([data["sim/true_state"][k].state for k in steps])
     measured = np.column_stack([[data["angle"][k].angle[0] for k in steps],
                                 np.array([data["current"][k].current for k in steps])])[:, :n_y]
+
+    def by_step(msgs, attr, width):
+        """Estimates and commands by sample; NaN where a free-running sample got none."""
+        rows = np.full((n, width), np.nan)
+        for k, m in msgs.items():
+            if k < n:
+                rows[k] = getattr(m, attr)
+        return rows
     reference = np.zeros(n)
     changes = scenario.reference_changes()
     value = 0.0
@@ -51,5 +60,5 @@ def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
     return BeamRun(scenario, estimator, design, np.arange(n) * scenario.setup.sample_time,
                    truth[:, :4], truth[:, 4:6], np.array([data["flux_density"][k].flux_density for k in steps]),
                    np.array([data["voltage"][k].voltage for k in steps]), measured,
-                   np.array([data["state_estimate"][k].state for k in steps]),
-                   np.array([getattr(commands[k], field) for k in steps]), reference, failure)
+                   by_step(data["state_estimate"], "state", design.model.A.shape[0]),
+                   by_step(commands, field, 2), reference, failure)

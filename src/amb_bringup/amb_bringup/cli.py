@@ -91,12 +91,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--estimator", help="estimator of the run (default ekf_saturation)")
     g.add_argument("--out", help="bag path (default runs/<scenario>.mcap)")
     g.add_argument("--plot", help="write a PNG of the recorded run")
+    g.add_argument("--free-running", type=float, metavar="HZ", help="free-running at HZ instead of lockstep")
     g.set_defaults(func=cmd_run)
 
     q = sub.add_parser("params", help="write the ROS 2 parameters file of a scenario's nodes (for ros2 run)")
     q.add_argument("scenario")
     q.add_argument("--estimator", help="estimator of the run (default ekf_saturation)")
     q.add_argument("--out", help="parameters file (default runs/<scenario>.params.yaml)")
+    q.add_argument("--free-running", type=float, metavar="HZ", help="free-running at HZ instead of lockstep")
     q.set_defaults(func=cmd_params)
 
     m = sub.add_parser("demo", help="the beam lift-up of paper 000 §4: metrics table and runs/demo.png")

@@ -51,12 +51,25 @@ def default_estimator(scenario) -> str:
     return "ekf_saturation" if "ekf_saturation" in scenario.estimators else scenario.estimators[0]
 
 
-def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, record: bool) -> Path:
-    """A ROS 2 parameters file for every node of the run (also usable with `ros2 run ... --params-file`)."""
+# a free-running controller falls back to the safe command after this many periods without an estimate
+STALE_ESTIMATE_PERIODS = 5
+
+
+def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, record: bool,
+                 rate_hz: float | None = None) -> Path:
+    """A ROS 2 parameters file for every node of the run (also usable with `ros2 run ... --params-file`).
+    rate_hz: free-running at that rate; None: lockstep."""
+    mode = "lockstep" if rate_hz is None else "free_running"
+    plant = {"wait_for_subscribers": 2 if record else 1, "mode": mode}
+    controller = {}
+    if rate_hz is not None:
+        plant["rate_hz"] = float(rate_hz)
+        controller["estimate_timeout"] = STALE_ESTIMATE_PERIODS / float(rate_hz)
     doc = {
         "/**": {"ros__parameters": {"scenario": str(scenario_file.resolve()), "topic_namespace": NAMESPACE}},
-        "/plant_sim": {"ros__parameters": {"wait_for_subscribers": 2 if record else 1}},
-        "/estimator": {"ros__parameters": {"estimator": estimator}},
+        "/plant_sim": {"ros__parameters": plant},
+        "/estimator": {"ros__parameters": {"estimator": estimator, "mode": mode}},
+        "/controller": {"ros__parameters": controller or {"estimate_timeout": 0.0}},
         "/recorder": {"ros__parameters": {"out": str(bag.resolve())}},
     }
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -101,9 +114,11 @@ class Graph:
             self.stop(exe)
 
 
-def run_graph(scenario_file: Path, estimator: str, bag: Path, timeout_s: float | None = None) -> tuple[str, int]:
-    """Run the graph to the end of the scenario. Returns (failure message or '', plant exit code)."""
-    params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator, bag, record=True)
+def run_graph(scenario_file: Path, estimator: str, bag: Path, timeout_s: float | None = None,
+              rate_hz: float | None = None) -> tuple[str, int]:
+    """Run the graph to the end of the scenario (lockstep, or free-running at rate_hz).
+    Returns (failure message or '', plant exit code)."""
+    params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator, bag, record=True, rate_hz=rate_hz)
     graph = Graph(params)
     failure, code = "", 0
     try:
@@ -143,7 +158,8 @@ def scenario_and_estimator(args):
 def params_main(args) -> int:
     scenario_file, scenario, estimator = scenario_and_estimator(args)
     out = Path(args.out or f"runs/{scenario.name}.params.yaml")
-    write_params(out, scenario_file, estimator, out.with_suffix("").with_suffix(".mcap"), record=False)
+    write_params(out, scenario_file, estimator, out.with_suffix("").with_suffix(".mcap"), record=False,
+                 rate_hz=args.free_running)
     print(out)
     return 0
 
@@ -151,8 +167,9 @@ def params_main(args) -> int:
 def main(args) -> int:
     scenario_file, scenario, estimator = scenario_and_estimator(args)
     bag = Path(args.out or f"runs/{scenario.name}.mcap")
-    print(f"running {scenario.name} as a node graph ({estimator}), recording to {bag}", file=sys.stderr, flush=True)
-    failure, _ = run_graph(scenario_file, estimator, bag)
+    mode = "lockstep" if args.free_running is None else f"free-running at {args.free_running:g} Hz"
+    print(f"running {scenario.name} as a node graph ({estimator}, {mode}), recording to {bag}", file=sys.stderr, flush=True)
+    failure, _ = run_graph(scenario_file, estimator, bag, rate_hz=args.free_running)
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
     design = design_beam(scenario.rig, scenario.setup)

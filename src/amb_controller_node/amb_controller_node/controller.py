@@ -6,9 +6,15 @@ NaN/Inf entry is rejected and counted, and the command for that sample is the sa
 (the bias operating point), never a value computed from bad data. The same estimate again
 (a re-published sample) gets the same command again.
 
-Parameters: scenario (YAML path), topic_namespace (/amb).
+With `estimate_timeout` > 0 (free-running), an estimate that is older than that many seconds of
+wall time makes the controller publish the safe command, once per timeout, until estimates
+come again.
+
+Parameters: scenario (YAML path), topic_namespace (/amb), estimate_timeout [s] (0 = off).
 """
 from __future__ import annotations
+
+import time
 
 from amb_core.beam.closed_loop import make_controller
 from amb_core.beam.linear import operating_command
@@ -35,12 +41,24 @@ class ControllerNode(GraphNode):
         self.create_subscription(amb_msg.StateEstimate, self.topic("state_estimate"), self.on_estimate, GRAPH_QOS)
         self.next_step = 0
         self.published: dict[int, object] = {}
+        self.estimate_timeout = float(self.declare_parameter("estimate_timeout", 0.0).value)
+        self.last_estimate = time.monotonic()
+        if self.estimate_timeout > 0:
+            self.create_timer(self.estimate_timeout, self.check_stale)
+
+    def check_stale(self) -> None:
+        if self.next_step == 0 or time.monotonic() - self.last_estimate < self.estimate_timeout:
+            return
+        self.counts["safe commands (stale estimate)"] += 1
+        _, out = command_message(self.scenario.amplifier, self.next_step, self.sample_time, self.safe_command)
+        self.pub.publish(out)
 
     def diagnostic_values(self) -> dict[str, str]:
         return {"next_step": str(self.next_step), "reference": f"{self.controller.reference:.6g}"}
 
     def on_estimate(self, msg) -> None:
         k = msg.step
+        self.last_estimate = time.monotonic()
         if k < self.next_step:
             if k in self.published:
                 self.counts["duplicate estimates"] += 1

@@ -1,19 +1,22 @@
 """estimator: any amb_core beam estimator as a ROS 2 node.
 
-Sample k is estimated once the angle (and the coil currents, where the design measures them) of
-sample k and the command of sample k-1 have all arrived, whatever order DDS delivers them in.
+Lockstep: sample k is estimated once the angle (and the coil currents, where the design measures
+them) of sample k and the command of sample k-1 have all arrived, whatever order DDS delivers
+them in. Free-running: once the sensors of sample k are in, with the latest command the plant
+can have applied (the newest with step <= k-1; the bias command before the first one).
 The same sensor sample again (a plant re-publication) gets the estimate already computed for it.
 Malformed messages (wrong length, NaN/Inf, a step from the past that was never estimated) are
 rejected and counted on /diagnostics; they never reach the filter.
 
 Parameters: scenario (YAML path), estimator (steady_state | ekf_saturation | ekf_classical),
-topic_namespace (/amb).
+topic_namespace (/amb), mode (lockstep | free_running).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from amb_core.beam.estimation import BeamEstimator
+from amb_core.beam.linear import operating_command
 from amb_core.config import ConfigError
 from amb_interfaces import msg as amb_msg
 from amb_ros.graph_node import GraphNode
@@ -33,6 +36,8 @@ class EstimatorNode(GraphNode):
         if self.estimator_name not in self.scenario.estimators:
             raise ConfigError(self.scenario.source, "estimators",
                               f"estimator {self.estimator_name!r} (ROS parameter) is not listed in this scenario")
+        self.free_running = self.declare_parameter("mode", "lockstep").value == "free_running"
+        self.last_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
         self.outputs = self.design.model.C.shape[0]
         self.estimator = None
         self.next_step = 0
@@ -79,13 +84,20 @@ class EstimatorNode(GraphNode):
 
     def ready(self, k: int) -> bool:
         return (k in self.angles and (self.outputs == 1 or k in self.currents)
-                and (k == 0 or k - 1 in self.commands))
+                and (k == 0 or self.free_running or k - 1 in self.commands))
+
+    def previous_command(self, k: int) -> list[float]:
+        if not self.free_running:
+            return self.commands.pop(k - 1, None)
+        for j in sorted(j for j in self.commands if j <= k - 1):
+            self.last_command = self.commands.pop(j)
+        return self.last_command
 
     def process(self) -> None:
         while self.ready(self.next_step):
             k = self.next_step
             y = np.array([self.angles.pop(k), *self.currents.pop(k, [])][:self.outputs])
-            u_prev = self.commands.pop(k - 1, None)
+            u_prev = self.previous_command(k)
             if self.estimator is None:
                 self.estimator = BeamEstimator(self.estimator_name, self.design, self.scenario.amplifier, y)
             est = self.estimator.step(y, u_prev)

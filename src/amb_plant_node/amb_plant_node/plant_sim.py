@@ -1,26 +1,38 @@
-"""plant_sim: the amb_core beam plant as a ROS 2 node.
+"""plant_sim: the amb_core beam plant as a ROS 2 node, in one of two timing modes.
 
-Lockstep: publish the sensors of sample k (and /clock = k Ts), wait for the command that answers
-k, hold it over one sample while the plant integrates, publish k+1. A wall-clock watchdog
-re-publishes sample k when its command does not come within `stall_timeout` seconds (DDS was
-seen here to stall a ring for 50-250 ms about once per 20-40k steps) and gives up after
+lockstep (default): publish the sensors of sample k (and /clock = k Ts), wait for the command
+that answers k, hold it over one sample while the plant integrates, publish k+1. A wall-clock
+watchdog re-publishes sample k when its command does not come within `stall_timeout` seconds
+(DDS was seen here to stall a ring for 50-250 ms about once per 20-40k steps) and gives up after
 `max_stall_retries` re-publications with exit status 3.
 
-Parameters: scenario (YAML path), topic_namespace (/amb), stall_timeout [s], max_stall_retries,
-wait_for_subscribers (subscribers of /amb/angle to wait for before sample 0), publish_clock.
+free_running: a tick every 1/rate_hz seconds of wall time applies the latest command, integrates
+one sample and publishes the next. The plant still advances Ts of model time per tick, so the
+model runs at Ts * rate_hz of real time while the loop timing is real. Commands that answer the
+previous sample are on time; an older one is late (and applied); none at all is missing (the
+safe bias command is applied). Period, period error, sensor-to-command latency and the counts go
+to /diagnostics.
+
+Parameters: scenario (YAML path), topic_namespace (/amb), mode, rate_hz, stall_timeout [s],
+max_stall_retries, wait_for_subscribers (subscribers of /amb/angle to wait for before sample 0),
+publish_clock.
 """
 from __future__ import annotations
 
 import sys
+import threading
 import time
 
 from rosgraph_msgs.msg import Clock
 
 from amb_core.beam.closed_loop import make_sensors
+from amb_core.beam.linear import operating_command
 from amb_core.beam.plant import BeamPlant
+from amb_core.config import ConfigError
+from amb_core.timing import LoopTiming
 from amb_interfaces import msg as amb_msg
-from amb_ros.graph_node import GraphNode
 from amb_ros.beam_messages import command_field, sensor_messages
+from amb_ros.graph_node import GraphNode
 from amb_ros.messages import Rejected, checked_values
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
@@ -28,12 +40,19 @@ from amb_ros.topics import CLOCK_TOPIC, SENSOR_TOPICS, command_topic
 
 EXIT_STALLED = 3
 PROGRESS_PERIOD_S = 2.0
+MODES = ("lockstep", "free_running")
 
 
 class PlantSimNode(GraphNode):
     def __init__(self):
         super().__init__("plant_sim")
         sc = self.scenario
+        self.mode = self.declare_parameter("mode", "lockstep").value
+        if self.mode not in MODES:
+            raise ConfigError("<ros parameters>", "plant_sim.mode", f"unknown mode {self.mode!r}; choose lockstep or free_running")
+        self.rate_hz = float(self.declare_parameter("rate_hz", 1000.0).value)
+        if not self.rate_hz > 0:
+            raise ConfigError("<ros parameters>", "plant_sim.rate_hz", f"must be positive, got {self.rate_hz}")
         self.stall_timeout = self.declare_parameter("stall_timeout", 0.2).value
         self.max_retries = self.declare_parameter("max_stall_retries", 25).value
         self.wait_for = self.declare_parameter("wait_for_subscribers", 1).value
@@ -41,6 +60,7 @@ class PlantSimNode(GraphNode):
         self.plant = BeamPlant(sc.rig, sc.amplifier, self.sample_time, sc.plant_substeps)
         self.plant.reset(sc.initial_angle)
         self.sensors = make_sensors(self.design, sc)
+        self.safe_command = [float(v) for v in operating_command(sc.rig, sc.amplifier)]
         self.last_step = sc.steps
         self.step = -1                 # sample published last; -1 before the start
         self.started = False
@@ -51,15 +71,26 @@ class PlantSimNode(GraphNode):
                      for name, t in SENSOR_TOPICS.items()}
         self.pubs[CLOCK_TOPIC] = self.create_publisher(Clock, CLOCK_TOPIC, GRAPH_QOS)
         cmd_name, cmd_type = command_topic(sc.amplifier)
-        self.command_type = getattr(amb_msg, cmd_type)
         self.command_field = command_field(sc.amplifier)
-        self.create_subscription(self.command_type, self.topic(cmd_name), self.on_command, GRAPH_QOS)
         self.command_topic = self.topic(cmd_name)
-        self.create_timer(0.02, self.watchdog)
+        self.create_subscription(getattr(amb_msg, cmd_type), self.command_topic, self.on_command, GRAPH_QOS)
         self.outbox: list = []
+        # free-running state, shared between the tick thread and the executor's callbacks
+        self.lock = threading.Lock()
+        self.latest: tuple[int, list[float]] | None = None
+        self.publish_times: dict[int, float] = {}
+        self.timing = LoopTiming(1.0 / self.rate_hz)
+        self.ticker: threading.Thread | None = None
+        self.create_timer(0.02, self.watchdog)
 
     def diagnostic_values(self) -> dict[str, str]:
-        return {"step": str(self.step), "last_step": str(self.last_step), "mode": "lockstep"}
+        values = {"step": str(self.step), "last_step": str(self.last_step), "mode": self.mode}
+        if self.mode == "free_running":
+            with self.lock:
+                summary = self.timing.summary()
+            values.update({k: f"{v:.6g}" for k, v in summary.items()})
+            values["rate_hz"] = f"{self.rate_hz:g}"
+        return values
 
     def graph_ready(self) -> bool:
         return (self.pubs["angle"].get_subscription_count() >= self.wait_for
@@ -85,14 +116,18 @@ class PlantSimNode(GraphNode):
     def on_command(self, msg) -> None:
         if not self.started or self.exit_code is not None:
             return
-        if msg.step != self.step:
-            self.counts["stale or duplicate commands"] += 1
-            return
         try:
             u = checked_values(getattr(msg, self.command_field), 2, "command")
         except Rejected as exc:
-            # the plant holds its sample and waits: the watchdog re-publishes, the controller answers again
+            # never applied: lockstep holds its sample (the watchdog re-publishes), free-running
+            # keeps the last good command
             self.reject("commands", str(exc))
+            return
+        if self.mode == "free_running":
+            self.on_free_running_command(msg.step, u)
+            return
+        if msg.step != self.step:
+            self.counts["stale or duplicate commands"] += 1
             return
         self.retries = 0
         self.plant.step(u)
@@ -102,6 +137,15 @@ class PlantSimNode(GraphNode):
             return
         self.publish_sample(self.step + 1)
         self.report_progress()
+
+    def on_free_running_command(self, step: int, u: list[float]) -> None:
+        now = time.monotonic()
+        with self.lock:
+            sent = self.publish_times.pop(step, None)
+            if sent is not None:
+                self.timing.latency(now - sent)
+            if self.latest is None or step > self.latest[0]:
+                self.latest = (step, u)
 
     def report_progress(self) -> None:
         now = time.monotonic()
@@ -115,9 +159,13 @@ class PlantSimNode(GraphNode):
         if not self.started:
             if self.graph_ready():
                 self.started = True
-                self.publish_sample(0)
+                if self.mode == "free_running":
+                    self.ticker = threading.Thread(target=self.free_run, name="plant_ticks", daemon=True)
+                    self.ticker.start()
+                else:
+                    self.publish_sample(0)
             return
-        if time.monotonic() - self.last_publish < self.stall_timeout:
+        if self.mode == "free_running" or time.monotonic() - self.last_publish < self.stall_timeout:
             return
         self.retries += 1
         self.counts["stall re-publications"] += 1
@@ -127,6 +175,40 @@ class PlantSimNode(GraphNode):
             self.finish(EXIT_STALLED)
             return
         self.send_outbox()
+
+    def free_run(self) -> None:
+        """Tick thread: absolute deadlines (no drift), sleep only (busy waiting starves the other
+        processes on a 2-core machine)."""
+        period = 1.0 / self.rate_hz
+        self.publish_times[0] = time.monotonic()
+        self.publish_sample(0)
+        last_tick = time.monotonic()
+        deadline = last_tick + period
+        while self.exit_code is None:
+            delay = deadline - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            now = time.monotonic()
+            deadline += period
+            with self.lock:
+                latest = self.latest
+                outcome = ("missing" if latest is None else "on_time" if latest[0] == self.step else "late")
+                self.timing.tick(now - last_tick, outcome)
+            last_tick = now
+            self.plant.step(latest[1] if latest is not None else self.safe_command)
+            if self.step >= self.last_step:
+                self.finish(0)
+                return
+            with self.lock:
+                self.publish_times[self.step + 1] = time.monotonic()
+                self.publish_times.pop(self.step - 1000, None)
+            self.publish_sample(self.step + 1)
+            self.report_progress()
+
+    def close(self) -> None:
+        self.exit_code = self.exit_code if self.exit_code is not None else 0
+        if self.ticker is not None:
+            self.ticker.join(timeout=2.0)
 
 
 main = main_for(PlantSimNode)

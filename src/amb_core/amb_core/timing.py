@@ -1,0 +1,46 @@
+"""Loop timing statistics of a free-running loop: period, period error (jitter), latency, and
+the share of samples whose command came on time. Kept over a bounded window so a long run
+costs constant memory; counts are over the whole run."""
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+WINDOW = 100_000
+
+
+def percentiles_us(values) -> dict[str, float]:
+    """p50, p99 and max of a series of durations in seconds, in microseconds."""
+    if not values:
+        return {"p50_us": float("nan"), "p99_us": float("nan"), "max_us": float("nan")}
+    a = np.asarray(values, dtype=float) * 1e6
+    return {"p50_us": float(np.percentile(a, 50)), "p99_us": float(np.percentile(a, 99)), "max_us": float(a.max())}
+
+
+class LoopTiming:
+    def __init__(self, nominal_period: float, window: int = WINDOW):
+        self.nominal = nominal_period
+        self.periods: deque[float] = deque(maxlen=window)
+        self.latencies: deque[float] = deque(maxlen=window)
+        self.ticks = self.on_time = self.late = self.missing = 0
+
+    def tick(self, period: float, outcome: str) -> None:
+        """One loop iteration: its measured period and whether the command it applied answered
+        the previous sample ('on_time'), an older one ('late') or none at all ('missing')."""
+        self.periods.append(period)
+        self.ticks += 1
+        setattr(self, outcome, getattr(self, outcome) + 1)
+
+    def latency(self, seconds: float) -> None:
+        """Sensor publication of a sample to the arrival of the command that answers it."""
+        self.latencies.append(seconds)
+
+    def summary(self) -> dict[str, float]:
+        errors = [abs(p - self.nominal) for p in self.periods]
+        out = {"ticks": self.ticks, "on_time": self.on_time, "late": self.late, "missing": self.missing,
+               "on_time_share": self.on_time / self.ticks if self.ticks else float("nan")}
+        out.update({f"period_{k}": v for k, v in percentiles_us(self.periods).items()})
+        out.update({f"period_error_{k}": v for k, v in percentiles_us(errors).items()})
+        out.update({f"latency_{k}": v for k, v in percentiles_us(self.latencies).items()})
+        return out
