@@ -152,3 +152,38 @@ def test_offline_sim_writes_the_same_bag_as_the_graph(voltage_run, tmp_path):
         assert counts["/amb/state_estimate"] == len(a["state_estimate"])
         for conn, _, raw in reader.messages(connections=[c for c in reader.connections if c.topic == "/amb/angle"]):
             reader.deserialize(raw, conn.msgtype)
+
+
+def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
+    from mcap_ros2.decoder import DecoderFactory
+    scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.004, step_time=0.002)
+    bag = tmp_path / "free.mcap"
+    failure, code = run_graph(scenario_file, "steady_state", bag, timeout_s=120, rate_hz=500.0)
+    assert failure == "" and code == 0
+    steps = load_beam_scenario(scenario_file).steps
+    data = read_by_step(bag, {"truth": "/amb/sim/true_state", "angle": "/amb/angle"})
+    assert sorted(data["truth"]) == list(range(steps + 1)) == sorted(data["angle"])
+    last = None
+    with open(bag, "rb") as f:
+        for _, _, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/diagnostics"]):
+            for status in msg.status:
+                if status.name == "plant_sim":
+                    last = {kv.key: kv.value for kv in status.values}
+    assert last is not None and last["mode"] == "free_running"
+    # one tick per published sample (it applies the command answering that sample), each classified once
+    ticks = int(last["ticks"])
+    assert ticks == steps + 1
+    assert int(last["on_time"]) + int(last["late"]) + int(last["missing"]) == ticks
+    for key in ("period_p50_us", "period_p99_us", "period_error_p99_us", "latency_p99_us", "on_time_share"):
+        assert key in last
+
+
+def test_run_command_prints_the_metrics_from_the_bag(tmp_path):
+    from helpers import amb_hil
+    scenario_file = short_scenario(tmp_path, "beam_current2_ideal_source", duration=0.004, step_time=0.002)
+    bag = tmp_path / "cli.mcap"
+    proc = amb_hil("run", scenario_file, "--out", bag, "--plot", tmp_path / "cli.png", timeout=180)
+    assert proc.returncode == 0, proc.stderr
+    assert "min angle [mrad]" in proc.stdout and f"bag: {bag} (201 samples)" in proc.stdout
+    assert (tmp_path / "cli.png").stat().st_size > 10_000
+    assert (tmp_path / "cli.params.yaml").is_file()

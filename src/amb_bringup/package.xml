@@ -12,7 +12,7 @@
   <exec_depend>amb_core</exec_depend>
   <exec_depend>amb_ros</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-mcap</exec_depend>
+  <!-- mcap and mcap-ros2-support have no rosdep key: pip install mcap mcap-ros2-support (README) -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

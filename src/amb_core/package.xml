@@ -10,7 +10,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-control</exec_depend>
+  <!-- python-control and filterpy have no rosdep key: pip install control filterpy (README) -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

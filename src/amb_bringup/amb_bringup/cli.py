@@ -11,8 +11,8 @@ from amb_core.config import ConfigError
 from .cli_paths import repo_root
 
 EXIT_CONFIG = 2
-# paper 000 §4: the three control configurations on the plants their designs are stable on
-DEMO_SCENARIOS = ("beam_current2_ideal_source", "beam_current4", "beam_voltage")
+# paper 000 §4.1, configuration (b): lift-up and reference step, saturation EKF + LQ, as a node graph
+DEMO_SCENARIO = "beam_current4"
 
 
 
@@ -28,11 +28,11 @@ def cmd_sim(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from . import sim_report
-    root = repo_root()
-    args.scenario = [str(root / "config" / "scenarios" / f"{name}.yaml") for name in DEMO_SCENARIOS]
+    from . import graph_run
+    args.scenario = str(repo_root() / "config" / "scenarios" / f"{DEMO_SCENARIO}.yaml")
     args.plot = args.plot or str(Path("runs") / "demo.png")
-    return sim_report.main(args)
+    args.out = args.out or str(Path("runs") / "demo.mcap")
+    return graph_run.main(args)
 
 
 def cmd_run(args) -> int:
@@ -101,9 +101,11 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--free-running", type=float, metavar="HZ", help="free-running at HZ instead of lockstep")
     q.set_defaults(func=cmd_params)
 
-    m = sub.add_parser("demo", help="the beam lift-up of paper 000 §4: metrics table and runs/demo.png")
+    m = sub.add_parser("demo", help="the beam lift-up of paper 000 §4.1 (b) as a recorded node graph: "
+                                    "metrics table, runs/demo.mcap, runs/demo.png")
     m.add_argument("--plot", help="PNG path (default runs/demo.png)")
-    m.set_defaults(func=cmd_demo, estimator=None, json=False, out=None)
+    m.add_argument("--out", help="bag path (default runs/demo.mcap)")
+    m.set_defaults(func=cmd_demo, estimator="ekf_saturation", free_running=None)
 
     r = sub.add_parser("reproduce", help="print our figures beside paper 000's (Table 2, lift-up minimum angles)")
     r.add_argument("--json", action="store_true")
