@@ -26,3 +26,9 @@ voltage:             # (c) voltage control: eq. (24) with u_dc in place of i_max
   sample_time: 20.0e-6
   regulator: {state_max: [0.6, 0.1, 0.8, 0.8], input_max: 0.3}
   estimator: {process_std: [0.5, 0.5, 50.0, 50.0], measurement_std: [0.01, 0.01, 0.01]}
+
+current4_20us:       # (b) at the paper's default 20 us, to check the paper's need for 4 us
+  configuration: current4
+  sample_time: 20.0e-6
+  regulator: {state_max: [0.6, 0.1, 0.8, 0.8], input_max: 0.3}
+  estimator: {process_std: [0.5, 0.5, 50.0, 50.0], measurement_std: [0.01, 0.01, 0.01]}
