@@ -59,7 +59,7 @@ def cmd_test(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    scripts = sorted((repo_root() / "bench").glob("*.py"))
+    scripts = sorted(p for p in (repo_root() / "bench").glob("*.py") if not p.name.startswith("_"))
     status = 0
     for script in scripts:
         print(f"== {script.name}", flush=True)

@@ -81,10 +81,13 @@ class PlantSimNode(GraphNode):
         self.publish_times: dict[int, float] = {}
         self.timing = LoopTiming(1.0 / self.rate_hz)
         self.ticker: threading.Thread | None = None
+        self.run_start: float | None = None     # wall time of sample 0
+        self.samples_per_s = float("nan")
         self.create_timer(0.02, self.watchdog)
 
     def diagnostic_values(self) -> dict[str, str]:
-        values = {"step": str(self.step), "last_step": str(self.last_step), "mode": self.mode}
+        values = {"step": str(self.step), "last_step": str(self.last_step), "mode": self.mode,
+                  "samples_per_s": f"{self.samples_per_s:.6g}"}
         if self.mode == "free_running":
             with self.lock:
                 summary = self.timing.summary()
@@ -104,6 +107,8 @@ class PlantSimNode(GraphNode):
                 sensor_messages(k, self.sample_time, truth, self.sensors.read(sample), self.publish_clock)]
 
     def publish_sample(self, k: int) -> None:
+        if k == 0:
+            self.run_start = time.monotonic()
         self.step = k
         self.outbox = self.sample_messages(k)
         self.send_outbox()
@@ -132,11 +137,18 @@ class PlantSimNode(GraphNode):
         self.retries = 0
         self.plant.step(u)
         if self.step >= self.last_step:
-            self.get_logger().info(f"run complete: {self.last_step + 1} samples")
-            self.finish(0)
+            self.complete()
             return
         self.publish_sample(self.step + 1)
         self.report_progress()
+
+    def complete(self) -> None:
+        """The command of the last sample is in: report the run's rate and end."""
+        wall = time.monotonic() - self.run_start
+        self.samples_per_s = self.last_step / wall if wall > 0 else float("nan")
+        self.get_logger().info(f"run complete: {self.last_step + 1} samples in {wall:.2f} s "
+                               f"({self.samples_per_s:.0f} samples/s)")
+        self.finish(0)
 
     def on_free_running_command(self, step: int, u: list[float]) -> None:
         now = time.monotonic()
@@ -197,7 +209,7 @@ class PlantSimNode(GraphNode):
             last_tick = now
             self.plant.step(latest[1] if latest is not None else self.safe_command)
             if self.step >= self.last_step:
-                self.finish(0)
+                self.complete()
                 return
             with self.lock:
                 self.publish_times[self.step + 1] = time.monotonic()

@@ -1,0 +1,105 @@
+"""Baseline of bench/graph_ring.py: minimal rclpy processes that only pass the beam graph's
+topics around the lockstep ring, with the same types, array sizes and QoS as the real nodes,
+plus one raw subscriber on every topic standing in for the recorder. No physics, no filter.
+
+    python bench/_ring_baseline.py ROLE STEPS NAMESPACE     ROLE: plant | estimator | controller | sink
+The plant role prints "steps_per_s <value>" when done.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rosgraph_msgs.msg import Clock
+
+from amb_interfaces import msg as amb_msg
+from amb_ros.messages import fill, stamp
+from amb_ros.qos import GRAPH_QOS
+from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
+
+DT = 20e-6
+
+
+def main() -> int:
+    role, steps, ns = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+    rclpy.init()
+    node = rclpy.create_node(f"baseline_{role}")
+    topic = lambda name: full_name(ns, name)  # noqa: E731
+    state = {"done": False, "k": 0}
+    if role == "plant":
+        pubs = {n: node.create_publisher(getattr(amb_msg, t), topic(n), GRAPH_QOS) for n, t in SENSOR_TOPICS.items()}
+        clock = node.create_publisher(Clock, "/clock", GRAPH_QOS)
+
+        def publish(k):
+            clock.publish(Clock(clock=stamp(k, DT)))
+            pubs["sim/true_state"].publish(fill(amb_msg.TrueState(state_names=["a"] * 6, state=[0.0] * 6), k, DT))
+            pubs["voltage"].publish(fill(amb_msg.CoilVoltage(voltage=[0.0, 0.0]), k, DT))
+            pubs["flux_density"].publish(fill(amb_msg.FluxDensity(flux_density=[0.0, 0.0]), k, DT))
+            pubs["current"].publish(fill(amb_msg.CoilCurrent(current=[0.0, 0.0]), k, DT))
+            pubs["angle"].publish(fill(amb_msg.Angle(angle=[0.0]), k, DT))
+
+        def on_command(msg):
+            if msg.step != state["k"]:
+                return
+            if state["k"] == steps:
+                state["done"] = True
+                return
+            state["k"] += 1
+            publish(state["k"])
+
+        node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"), on_command, GRAPH_QOS)
+        while pubs["angle"].get_subscription_count() < 2 or node.count_publishers(topic("voltage_command")) < 1:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        time.sleep(0.5)
+        start = time.perf_counter()
+        publish(0)
+    elif role == "estimator":
+        pub = node.create_publisher(amb_msg.StateEstimate, topic("state_estimate"), GRAPH_QOS)
+        seen = {"angle": set(), "current": set(), "command": set()}
+
+        def make(kind):
+            def cb(msg):
+                seen[kind].add(msg.step)
+                k = state["k"]
+                while k in seen["angle"] and k in seen["current"] and (k == 0 or k - 1 in seen["command"]):
+                    pub.publish(fill(amb_msg.StateEstimate(estimator="x", state_names=["a"] * 4, state=[0.0] * 4,
+                                                           covariance=[0.0] * 16, innovation=[0.0] * 3), k, DT))
+                    k += 1
+                state["k"] = k
+            return cb
+        node.create_subscription(amb_msg.Angle, topic("angle"), make("angle"), GRAPH_QOS)
+        node.create_subscription(amb_msg.CoilCurrent, topic("current"), make("current"), GRAPH_QOS)
+        node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"), make("command"), GRAPH_QOS)
+    elif role == "controller":
+        pub = node.create_publisher(amb_msg.VoltageCommand, topic("voltage_command"), GRAPH_QOS)
+        node.create_subscription(amb_msg.StateEstimate, topic("state_estimate"),
+                                 lambda m: pub.publish(fill(amb_msg.VoltageCommand(voltage=[4.0, 4.0]), m.step, DT)),
+                                 GRAPH_QOS)
+    elif role == "sink":
+        import importlib
+        for name, type_name in graph_topics(ns).items():
+            if name.endswith("diagnostics"):
+                continue
+            pkg, _, cls = type_name.split("/")
+            node.create_subscription(getattr(importlib.import_module(f"{pkg}.msg"), cls), name,
+                                     lambda data: None, GRAPH_QOS, raw=True)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    deadline = time.monotonic() + 600
+    while not state["done"] and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
+        if role != "plant" and node.count_publishers(topic("angle")) == 0 and state.get("seen_plant"):
+            break
+        if role != "plant" and node.count_publishers(topic("angle")) > 0:
+            state["seen_plant"] = True
+    if role == "plant":
+        print(f"steps_per_s {steps / (time.perf_counter() - start):.1f}", flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

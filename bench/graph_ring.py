@@ -1,0 +1,101 @@
+"""Lockstep throughput of the real node graph against a bare ring, and free-running timing.
+
+In one run:
+1. baseline: bench/_ring_baseline.py, four minimal rclpy processes (plant, estimator,
+   controller roles and a raw subscriber on every topic) passing the same topics with the same
+   message sizes and QoS around the lockstep ring;
+2. real: `amb-hil run` of beam_voltage (ekf_saturation): plant_sim, estimator, controller and
+   the recorder; steps/s as plant_sim reports it; messages lost, counted in the bag;
+3. free-running at 1 kHz: share of commands on time, p99 period error, p99 latency.
+
+    ./amb-hil bench            (or: python bench/graph_ring.py [steps] inside the environment)
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from amb_bringup.bag_runs import read_by_step
+from amb_bringup.graph_run import run_graph
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "config" / "scenarios" / "beam_voltage.yaml"
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+
+def baseline(steps: int) -> float:
+    ns = f"/bench_{os.getpid()}"
+    script = str(ROOT / "bench" / "_ring_baseline.py")
+    others = [subprocess.Popen([sys.executable, script, role, str(steps), ns], env=dict(os.environ))
+              for role in ("sink", "controller", "estimator")]
+    try:
+        out = subprocess.run([sys.executable, script, "plant", str(steps), ns], capture_output=True, text=True,
+                             env=dict(os.environ), timeout=900).stdout
+    finally:
+        for p in others:
+            p.terminate()
+            p.wait(timeout=20)
+    return float(out.split("steps_per_s")[1].split()[0])
+
+
+def scenario_with(tmp: Path, steps: int) -> Path:
+    doc = yaml.safe_load(SCENARIO.read_text())
+    doc["rig"] = str((SCENARIO.parent / doc["rig"]).resolve())
+    doc["setups"] = str((SCENARIO.parent / doc["setups"]).resolve())
+    doc["duration"] = steps * 20e-6
+    doc["test"]["reference_steps"] = [{"time": steps * 10e-6, "angle_fraction": 0.3}]
+    path = tmp / "bench_scenario.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def plant_diagnostics(bag: Path) -> dict:
+    last = {}
+    with open(bag, "rb") as f:
+        for _, _, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/diagnostics"]):
+            for s in msg.status:
+                if s.name == "plant_sim":
+                    last = {kv.key: kv.value for kv in s.values}
+    return last
+
+
+def lost_samples(bag: Path, steps: int) -> int:
+    topics = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "voltage", "sim/true_state",
+                                       "state_estimate", "voltage_command")}
+    data = read_by_step(bag, topics)
+    return sum(steps + 1 - len(set(v) & set(range(steps + 1))) for v in data.values())
+
+
+def main() -> int:
+    steps = int(sys.argv[1]) if len(sys.argv) > 1 else 3000
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        scenario = scenario_with(tmp, steps)
+        base = baseline(steps)
+        failure, _ = run_graph(scenario, "ekf_saturation", tmp / "lockstep.mcap", timeout_s=900)
+        real_diag = plant_diagnostics(tmp / "lockstep.mcap")
+        real = float(real_diag.get("samples_per_s", "nan"))
+        lost = lost_samples(tmp / "lockstep.mcap", steps)
+        free_failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0)
+        free = plant_diagnostics(tmp / "free.mcap")
+    print(f"lockstep ring, {steps} samples, median of one run each, same machine, same run:")
+    print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s")
+    print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   {failure or 'ok'}")
+    print(f"  real / baseline                      {real / base:8.2f}")
+    print(f"  samples lost in the bag (7 topics)   {lost:8d}")
+    print(f"free-running at 1 kHz, {steps} samples: {free_failure or 'ok'}")
+    for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
+                "period_error_max_us", "latency_p50_us", "latency_p99_us"):
+        print(f"  {key:34s} {free.get(key, '-')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
