@@ -32,13 +32,13 @@ def main() -> int:
         pubs = {n: node.create_publisher(getattr(amb_msg, t), topic(n), GRAPH_QOS) for n, t in SENSOR_TOPICS.items()}
         clock = node.create_publisher(Clock, "/clock", GRAPH_QOS)
 
-        def publish(k):
-            clock.publish(Clock(clock=stamp(k, DT)))
-            pubs["sim/true_state"].publish(fill(amb_msg.TrueState(state_names=["a"] * 6, state=[0.0] * 6), k, DT))
-            pubs["voltage"].publish(fill(amb_msg.CoilVoltage(voltage=[0.0, 0.0]), k, DT))
-            pubs["flux_density"].publish(fill(amb_msg.FluxDensity(flux_density=[0.0, 0.0]), k, DT))
+        def publish(k):   # the real plant's order: the estimator's inputs first
             pubs["current"].publish(fill(amb_msg.CoilCurrent(current=[0.0, 0.0]), k, DT))
             pubs["angle"].publish(fill(amb_msg.Angle(angle=[0.0]), k, DT))
+            pubs["voltage"].publish(fill(amb_msg.CoilVoltage(voltage=[0.0, 0.0]), k, DT))
+            pubs["flux_density"].publish(fill(amb_msg.FluxDensity(flux_density=[0.0, 0.0]), k, DT))
+            pubs["sim/true_state"].publish(fill(amb_msg.TrueState(state_names=["a"] * 6, state=[0.0] * 6), k, DT))
+            clock.publish(Clock(clock=stamp(k, DT)))
 
         def on_command(msg):
             if msg.step != state["k"]:

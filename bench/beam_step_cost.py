@@ -72,7 +72,7 @@ def main() -> int:
     for name, us in rows:
         print(f"{name.ljust(width)}  {us:8.2f}")
     print()
-    print("offline closed loop (plant + sensors + estimator + controller + recording)")
+    print("offline closed loop (plant + sensors + estimator + controller, signals kept in arrays)")
     for scenario_name in ("beam_current2_ideal_source", "beam_current4", "beam_voltage"):
         sc = load_beam_scenario(ROOT / "config" / "scenarios" / f"{scenario_name}.yaml")
         sc = dataclasses.replace(sc, duration=min(sc.duration, 0.02), reference_steps=())

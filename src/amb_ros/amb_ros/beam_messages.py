@@ -16,17 +16,18 @@ TRUE_STATE_NAMES = ["theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]"
 
 
 def sensor_messages(k: int, dt: float, truth, reading: BeamReading, clock: bool = True) -> list[tuple[str, object]]:
-    """(topic, message) of sample k in publication order, the angle last: true state (plant
-    state and true coil currents), applied voltages, flux densities, currents, angle."""
+    """(topic, message) of sample k in publication order. What the estimator waits for (angle,
+    currents) goes first, so the ring's critical path carries two messages, not six; then the
+    applied voltages, flux densities, ground truth (plant state and true coil currents), clock."""
     msgs = [
-        ("sim/true_state", fill(amb_msg.TrueState(state_names=TRUE_STATE_NAMES, state=[float(v) for v in truth]), k, dt)),
-        ("voltage", fill(amb_msg.CoilVoltage(voltage=list(reading.voltages)), k, dt)),
-        ("flux_density", fill(amb_msg.FluxDensity(flux_density=list(reading.flux_densities)), k, dt)),
         ("current", fill(amb_msg.CoilCurrent(current=list(reading.currents)), k, dt)),
         ("angle", fill(amb_msg.Angle(angle=[reading.theta]), k, dt)),
+        ("voltage", fill(amb_msg.CoilVoltage(voltage=list(reading.voltages)), k, dt)),
+        ("flux_density", fill(amb_msg.FluxDensity(flux_density=list(reading.flux_densities)), k, dt)),
+        ("sim/true_state", fill(amb_msg.TrueState(state_names=TRUE_STATE_NAMES, state=[float(v) for v in truth]), k, dt)),
     ]
     if clock:
-        msgs.insert(0, (CLOCK_TOPIC, Clock(clock=stamp(k, dt))))
+        msgs.append((CLOCK_TOPIC, Clock(clock=stamp(k, dt))))
     return msgs
 
 

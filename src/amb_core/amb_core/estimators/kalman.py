@@ -2,9 +2,11 @@
 
 `ExtendedKalmanFilter` is model-agnostic: it takes a discrete process `propagate(x, u) ->
 (x_next, F)` and a measurement `observe(x) -> (y_hat, C)`, both with their Jacobians.
-Numerics: the gain comes from a Cholesky solve with S (never an explicit S^-1), and the
-covariance update uses the Joseph form, which keeps P symmetric positive definite in floating
-point (eq. (21)'s (I - K C) P does not).
+Numerics: the gain and the NIS come from linear solves with S (never an explicit S^-1), after a
+Cholesky factorisation that rejects an S that is not positive definite; the covariance update
+uses the Joseph form, which keeps P symmetric positive definite in floating point (eq. (21)'s
+(I - K C) P does not). numpy's solve is used rather than scipy's cho_solve: for the 1x1 to 3x3
+S here scipy's argument checking cost about a third of the whole filter step (bench/).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
 linearised estimator of paper 000 §4), in deviations from an operating point.
@@ -14,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,7 @@ class ExtendedKalmanFilter:
         self.Qd, self.Rd = np.asarray(Qd, float), np.asarray(Rd, float)
         self.x = np.array(x0, dtype=float)
         self.P = np.array(P0, dtype=float)
+        self._eye = np.eye(self.x.size)
         self._first = True
 
     def step(self, y, u_prev) -> Estimate:
@@ -46,13 +48,13 @@ class ExtendedKalmanFilter:
         e = np.asarray(y, dtype=float) - y_hat
         PCt = self.P @ C.T
         S = C @ PCt + self.Rd
-        chol = cho_factor(S, lower=True, check_finite=False)
-        K = cho_solve(chol, PCt.T, check_finite=False).T          # P C^T S^-1, eq. (20)
+        np.linalg.cholesky(S)                                     # LinAlgError unless S > 0
+        K = np.linalg.solve(S, PCt.T).T                           # P C^T S^-1 (S symmetric), eq. (20)
         self.x = self.x + K @ e
-        I_KC = np.eye(self.x.size) - K @ C
+        I_KC = self._eye - K @ C
         P = I_KC @ self.P @ I_KC.T + K @ self.Rd @ K.T            # Joseph form of eq. (21)
         self.P = 0.5 * (P + P.T)
-        nis = float(e @ cho_solve(chol, e, check_finite=False))
+        nis = float(e @ np.linalg.solve(S, e))
         return Estimate(self.x.copy(), self.P.copy(), e, nis)
 
 
