@@ -187,3 +187,50 @@ def test_run_command_prints_the_metrics_from_the_bag(tmp_path):
     assert "min angle [mrad]" in proc.stdout and f"bag: {bag} (201 samples)" in proc.stdout
     assert (tmp_path / "cli.png").stat().st_size > 10_000
     assert (tmp_path / "cli.params.yaml").is_file()
+
+
+def test_graph_bag_carries_the_run_configuration_and_version(voltage_run):
+    import yaml as _yaml
+    scenario_file, bag = voltage_run
+    with open(bag, "rb") as f:
+        reader = make_reader(f)
+        attachments = {a.name: a.data for a in reader.iter_attachments()}
+        f.seek(0)
+        records = [m for m in make_reader(f).iter_metadata() if m.name == "rosbag2"]
+    assert attachments["config/" + scenario_file.name] == scenario_file.read_bytes()
+    assert _yaml.safe_load(attachments["config/" + scenario_file.name])["name"] == "beam_voltage"
+    assert any(name.startswith("config/beam_saturating") for name in attachments)
+    custom = _yaml.safe_load(records[-1].metadata["serialized_metadata"])["custom_data"]
+    import amb_core
+    assert custom["amb_hil_version"].startswith(amb_core.__version__)
+    assert custom["scenario"] == str(scenario_file.resolve())
+
+
+def test_ctrl_c_stops_every_node_and_leaves_a_readable_bag(tmp_path):
+    import sys
+    scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.4, step_time=0.2)
+    bag = tmp_path / "interrupted.mcap"
+    proc = subprocess.Popen([sys.executable, "-m", "amb_bringup.cli", "run", str(scenario_file), "--out", str(bag)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    rclpy.init()
+    node = rclpy.create_node("interrupt_watcher")
+    steps = []
+    node.create_subscription(amb_msg.Angle, "/amb/angle", lambda m: steps.append(m.step), GRAPH_QOS)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(steps) < 300:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    assert len(steps) >= 300
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert "run failed: interrupted" in err
+    for exe in EXECUTABLES:   # no node of the run is left behind
+        assert subprocess.run(["pgrep", "-f", f"{exe.path} --ros-args --params-file {bag.with_suffix('.params.yaml')}"],
+                              capture_output=True).returncode == 1, exe.name
+    with open(bag, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_summary().statistics.message_count > 0

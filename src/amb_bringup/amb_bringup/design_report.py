@@ -32,6 +32,16 @@ def design_summary(d) -> dict:
     }
 
 
+def slowest(eigenvalues, count: int = 3) -> str:
+    """The rightmost eigenvalues (one of each conjugate pair): the ones that decide stability."""
+    picked = sorted((complex(re_, abs(im)) for re_, im in eigenvalues), key=lambda z: -z.real)
+    unique = []
+    for z in picked:
+        if not any(abs(z - u) < 1e-6 * max(1.0, abs(u)) for u in unique):
+            unique.append(z)
+    return ", ".join(f"{z.real:.4g}{f'±{z.imag:.4g}j' if z.imag else ''}" for z in unique[:count])
+
+
 def print_design(s: dict) -> None:
     print(f"design {s['setup']} ({s['configuration']}) on rig {s['rig']}, Ts = {s['sample_time_s'] * 1e6:g} us")
     print(f"states {', '.join(s['states'])}; inputs {', '.join(s['inputs'])}; outputs {', '.join(s['outputs'])}")
@@ -47,8 +57,9 @@ def print_design(s: dict) -> None:
     print("estimator gain L (continuous):")
     for row in s["estimator_gain_L"]:
         print("  " + "  ".join(f"{v:12.5g}" for v in row))
-    rows = [[c["plant"], c["max_real"], c["stable"]] for c in s["closed_loop_checks"]]
-    print(format_table(["loop", "max Re [1/s]", "stable"], rows, "\nthe design on the plant it runs on"))
+    rows = [[c["plant"], c["max_real"], c["stable"], slowest(c["eigenvalues"])] for c in s["closed_loop_checks"]]
+    print(format_table(["loop", "max Re [1/s]", "stable", "rightmost eigenvalues [1/s]"], rows,
+                       "\nthe design on the plant it runs on (all eigenvalues: --json)"))
     for c in s["closed_loop_checks"]:
         if not c["stable"]:
             print(f"WARNING: {s['setup']} is linearly UNSTABLE on the {c['plant']}: eigenvalue real part {c['max_real']:+.1f} 1/s")
