@@ -1,6 +1,7 @@
 """Lockstep throughput of the real node graph against a bare ring, and free-running timing.
 
-In one run:
+In one run, baseline and real alternating REPEATS times (medians reported; single runs on this
+machine vary by 20-30%):
 1. baseline: bench/_ring_baseline.py, four minimal rclpy processes (plant, estimator,
    controller roles and a raw subscriber on every topic) passing the same topics with the same
    message sizes and QoS around the lockstep ring;
@@ -13,6 +14,7 @@ In one run:
 from __future__ import annotations
 
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -26,6 +28,7 @@ from amb_bringup.bag_runs import read_by_step
 from amb_bringup.graph_run import run_graph
 
 ROOT = Path(__file__).resolve().parents[1]
+REPEATS = 3
 SCENARIO = ROOT / "config" / "scenarios" / "beam_voltage.yaml"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
@@ -78,18 +81,24 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         scenario = scenario_with(tmp, steps)
-        base = baseline(steps)
-        failure, _ = run_graph(scenario, "ekf_saturation", tmp / "lockstep.mcap", timeout_s=900)
-        real_diag = plant_diagnostics(tmp / "lockstep.mcap")
-        real = float(real_diag.get("samples_per_s", "nan"))
-        lost = lost_samples(tmp / "lockstep.mcap", steps)
+        bases, reals, lost, failures = [], [], 0, []
+        for i in range(REPEATS):
+            bases.append(baseline(steps))
+            bag = tmp / f"lockstep{i}.mcap"
+            failure, _ = run_graph(scenario, "ekf_saturation", bag, timeout_s=900)
+            failures += [failure] if failure else []
+            reals.append(float(plant_diagnostics(bag).get("samples_per_s", "nan")))
+            lost += lost_samples(bag, steps)
+        base, real = statistics.median(bases), statistics.median(reals)
+        failure = "; ".join(failures)
         free_failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0)
         free = plant_diagnostics(tmp / "free.mcap")
-    print(f"lockstep ring, {steps} samples, median of one run each, same machine, same run:")
-    print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s")
-    print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   {failure or 'ok'}")
+    print(f"lockstep ring, {steps} samples, median of {REPEATS} alternating runs each:")
+    print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s   runs: {', '.join(f'{b:.0f}' for b in bases)}")
+    print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   runs: {', '.join(f'{r:.0f}' for r in reals)}"
+          f"   {failure or 'ok'}")
     print(f"  real / baseline                      {real / base:8.2f}")
-    print(f"  samples lost in the bag (7 topics)   {lost:8d}")
+    print(f"  samples lost in the bags (7 topics)  {lost:8d}")
     print(f"free-running at 1 kHz, {steps} samples: {free_failure or 'ok'}")
     for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
                 "period_error_max_us", "latency_p50_us", "latency_p99_us"):

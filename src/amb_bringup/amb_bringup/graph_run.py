@@ -53,6 +53,9 @@ def default_estimator(scenario) -> str:
 
 # a free-running controller falls back to the safe command after this many periods without an estimate
 STALE_ESTIMATE_PERIODS = 5
+# lockstep: the plant holds the ring while the recorder is this many samples behind (well inside
+# the topics' history of 1000, see amb_ros.qos)
+RECORDER_LAG = 400
 
 
 def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, record: bool,
@@ -60,7 +63,8 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
     """A ROS 2 parameters file for every node of the run (also usable with `ros2 run ... --params-file`).
     rate_hz: free-running at that rate; None: lockstep."""
     mode = "lockstep" if rate_hz is None else "free_running"
-    plant = {"wait_for_subscribers": 2 if record else 1, "mode": mode}
+    plant = {"wait_for_subscribers": 2 if record else 1, "mode": mode, "wait_for_recorder": record,
+             "max_recorder_lag": RECORDER_LAG if record and rate_hz is None else 0}
     controller = {}
     if rate_hz is not None:
         plant["rate_hz"] = float(rate_hz)

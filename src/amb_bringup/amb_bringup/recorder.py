@@ -5,6 +5,13 @@ transient-local like the graph's publishers. A topic is registered in the file a
 message, with the QoS its publishers offer and their type hash, as `ros2 bag record` does.
 The run's scenario file (and the files it names) and the project version go into the bag.
 
+In lockstep the recorder must not fall behind the ring by more than the topics' history (the
+publishers would overwrite samples it has not taken yet): it publishes its progress, the last
+sample written on every per-sample topic, on /amb/recorder/progress, and the plant holds the
+next sample while the recorder lags more than `max_recorder_lag` samples. Until it has
+discovered a publisher on every per-sample topic it reports -2, and a plant with
+`wait_for_recorder` does not start.
+
 Parameters: out (path of the .mcap), topic_namespace (/amb), scenario (YAML path, attached).
 """
 from __future__ import annotations
@@ -14,15 +21,17 @@ import time
 from pathlib import Path
 
 from rclpy.node import Node
+from std_msgs.msg import Int64
 
 from amb_ros.node_main import main_for
 from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS
-from amb_ros.topics import DIAGNOSTICS_TOPIC, graph_topics
+from amb_ros.topics import DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
 
 from .bag import BagWriter, type_hash_string
 from .run_config import run_custom_data, run_attachments
 
 DRAIN_IDLE_S = 0.3
+PROGRESS_PERIOD_S = 0.01
 
 
 def message_class(type_name: str):
@@ -47,6 +56,32 @@ class RecorderNode(Node):
         for topic, type_name in self.types.items():
             qos = DIAGNOSTICS_QOS if topic == DIAGNOSTICS_TOPIC else GRAPH_QOS
             self.create_subscription(message_class(type_name), topic, self._callback(topic), qos, raw=True)
+        self.per_sample = sample_topics(namespace)
+        self._ready = False
+        self.progress_pub = self.create_publisher(Int64, full_name(namespace, RECORDER_PROGRESS_TOPIC), GRAPH_QOS)
+        self.create_timer(PROGRESS_PERIOD_S, self.publish_progress)
+
+    def ready(self) -> bool:
+        """Every per-sample topic of the graph has a publisher this node has discovered (one of
+        the two command topics suffices: a scenario drives one amplifier type)."""
+        if self._ready:
+            return True
+        found = {t for t in self.per_sample if self.count_publishers(t) > 0}
+        commands = {t for t in self.per_sample if t.endswith(("voltage_command", "current_reference"))}
+        self._ready = (set(self.per_sample) - commands) <= found and bool(found & commands)
+        return self._ready
+
+    def publish_progress(self) -> None:
+        """-2 until every publisher is discovered, then the last sample written on every
+        per-sample topic (-1: none yet). Samples are counted, not decoded: a re-published sample
+        (stall recovery) makes the figure one too high for a moment, which only relaxes the
+        back-pressure slightly."""
+        if not self.ready():
+            self.progress_pub.publish(Int64(data=-2))
+            return
+        counts = self.writer.message_counts
+        active = [counts[t] for t in self.per_sample if t in counts]
+        self.progress_pub.publish(Int64(data=min(active) - 1 if active else -1))
 
     def _callback(self, topic: str):
         def on_message(data: bytes) -> None:

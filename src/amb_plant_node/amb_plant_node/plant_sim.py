@@ -13,9 +13,14 @@ previous sample are on time; an older one is late (and applied); none at all is 
 safe bias command is applied). Period, period error, sensor-to-command latency and the counts go
 to /diagnostics.
 
+With `wait_for_recorder` the plant starts only once the recorder has discovered every
+per-sample topic (/amb/recorder/progress >= -1). In lockstep with `max_recorder_lag` > 0 it holds
+the next sample while the recorder is more than that many samples behind, so a long run loses
+nothing.
+
 Parameters: scenario (YAML path), topic_namespace (/amb), mode, rate_hz, stall_timeout [s],
 max_stall_retries, wait_for_subscribers (subscribers of /amb/angle to wait for before sample 0),
-publish_clock.
+publish_clock, wait_for_recorder, max_recorder_lag (samples, 0 = no recorder back-pressure).
 """
 from __future__ import annotations
 
@@ -24,6 +29,7 @@ import threading
 import time
 
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Int64
 
 from amb_core.beam.closed_loop import make_sensors
 from amb_core.beam.linear import operating_command
@@ -36,7 +42,7 @@ from amb_ros.graph_node import GraphNode
 from amb_ros.messages import Rejected, checked_values
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
-from amb_ros.topics import CLOCK_TOPIC, SENSOR_TOPICS, command_topic
+from amb_ros.topics import CLOCK_TOPIC, RECORDER_PROGRESS_TOPIC, SENSOR_TOPICS, command_topic
 
 EXIT_STALLED = 3
 PROGRESS_PERIOD_S = 2.0
@@ -57,6 +63,11 @@ class PlantSimNode(GraphNode):
         self.max_retries = self.declare_parameter("max_stall_retries", 25).value
         self.wait_for = self.declare_parameter("wait_for_subscribers", 1).value
         self.publish_clock = self.declare_parameter("publish_clock", True).value
+        self.max_recorder_lag = int(self.declare_parameter("max_recorder_lag", 0).value)
+        self.wait_for_recorder = bool(self.declare_parameter("wait_for_recorder", False).value)
+        self.recorder_progress = -2     # -2: recorder not ready (or none heard of yet)
+        self.held: int | None = None    # sample waiting for the recorder to catch up
+        self.held_since = 0.0
         self.plant = BeamPlant(sc.rig, sc.amplifier, self.sample_time, sc.plant_substeps)
         self.plant.reset(sc.initial_angle)
         self.sensors = make_sensors(self.design, sc)
@@ -74,6 +85,8 @@ class PlantSimNode(GraphNode):
         self.command_field = command_field(sc.amplifier)
         self.command_topic = self.topic(cmd_name)
         self.create_subscription(getattr(amb_msg, cmd_type), self.command_topic, self.on_command, GRAPH_QOS)
+        if self.max_recorder_lag > 0 or self.wait_for_recorder:
+            self.create_subscription(Int64, self.topic(RECORDER_PROGRESS_TOPIC), self.on_recorder_progress, GRAPH_QOS)
         self.outbox: list = []
         # free-running state, shared between the tick thread and the executor's callbacks
         self.lock = threading.Lock()
@@ -97,7 +110,8 @@ class PlantSimNode(GraphNode):
 
     def graph_ready(self) -> bool:
         return (self.pubs["angle"].get_subscription_count() >= self.wait_for
-                and self.count_publishers(self.command_topic) >= 1)
+                and self.count_publishers(self.command_topic) >= 1
+                and (not self.wait_for_recorder or self.recorder_progress >= -1))
 
     def sample_messages(self, k: int) -> list:
         """Messages of sample k, built once (a re-publication sends the same values)."""
@@ -139,7 +153,21 @@ class PlantSimNode(GraphNode):
         if self.step >= self.last_step:
             self.complete()
             return
+        if self.max_recorder_lag > 0 and self.step + 1 - max(self.recorder_progress, -1) > self.max_recorder_lag:
+            self.held, self.held_since = self.step + 1, time.monotonic()
+            self.counts["holds for the recorder"] += 1
+            return
         self.publish_sample(self.step + 1)
+        self.report_progress()
+
+    def on_recorder_progress(self, msg) -> None:
+        self.recorder_progress = msg.data
+        if self.held is not None and self.held - msg.data <= self.max_recorder_lag // 2:
+            self.release_held()
+
+    def release_held(self) -> None:
+        k, self.held = self.held, None
+        self.publish_sample(k)
         self.report_progress()
 
     def complete(self) -> None:
@@ -176,6 +204,15 @@ class PlantSimNode(GraphNode):
                     self.ticker.start()
                 else:
                     self.publish_sample(0)
+            return
+        if self.held is not None:
+            # a recorder that stopped counting (it lost a sample, or died) must not stall the run:
+            # go on after one stall timeout and say so; the bag check will show what is missing
+            if time.monotonic() - self.held_since > self.stall_timeout:
+                self.counts["recorder back-pressure timeouts"] += 1
+                self.get_logger().warning(f"recorder at sample {self.recorder_progress}, "
+                                          f"{self.held - self.recorder_progress} behind: going on")
+                self.release_held()
             return
         if self.mode == "free_running" or time.monotonic() - self.last_publish < self.stall_timeout:
             return

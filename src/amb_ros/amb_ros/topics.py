@@ -13,6 +13,8 @@ SENSOR_TOPICS = {  # relative name -> amb_interfaces type
 ESTIMATE_TOPIC = ("state_estimate", "StateEstimate")
 COMMAND_TOPICS = {"voltage_command": "VoltageCommand", "current_reference": "CurrentReference"}
 CLOCK_TOPIC, CLOCK_TYPE = "/clock", "rosgraph_msgs/msg/Clock"
+# std_msgs/Int64: the last sample the recorder has written on every per-sample topic (-1: none)
+RECORDER_PROGRESS_TOPIC = "recorder/progress"
 DIAGNOSTICS_TOPIC, DIAGNOSTICS_TYPE = "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray"
 
 
@@ -24,6 +26,12 @@ def command_topic(amplifier: AmplifierMode) -> tuple[str, str]:
 
 def full_name(namespace: str, relative: str) -> str:
     return relative if relative.startswith("/") else f"{namespace.rstrip('/')}/{relative}"
+
+
+def sample_topics(namespace: str) -> list[str]:
+    """Topics that carry one message per sample (sensors, estimate, commands)."""
+    names = list(SENSOR_TOPICS) + [ESTIMATE_TOPIC[0]] + list(COMMAND_TOPICS)
+    return [full_name(namespace, n) for n in names]
 
 
 def graph_topics(namespace: str) -> dict[str, str]:
