@@ -3,9 +3,9 @@
 Reliable: a lost sensor sample or command would stall a lockstep run or skip a control step.
 Transient-local with a deep history: a subscriber that matches a few milliseconds late (the
 recorder, a slow estimator start) still gets every sample of the run. Depth 1000 covers the
-discovery window and lets the recorder fall up to 1000 samples behind the ring without a loss
-(with depth 100 the recorder lost 637 of 21007 samples in bench/graph_ring.py). Depth 1000 costs:
-a publish took 45-57 us here against 21-29 us at depth 10-100 (one subscriber in another process).
+discovery window and lets a subscriber fall far behind without a loss (the plant also holds the
+ring for a lagging recorder, see plant_sim). A publish costs about the same at depth 100 and 1000
+(bench/publish_cost.py).
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
