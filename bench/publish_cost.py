@@ -9,6 +9,7 @@ the subscriber keeps up. Prints microseconds per publish for each depth, in one 
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -16,7 +17,7 @@ import time
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 import rclpy  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.signals import SignalHandlerOptions  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from amb_interfaces import msg as amb_msg  # noqa: E402
@@ -30,15 +31,15 @@ def qos(depth: int) -> QoSProfile:
 
 
 def subscriber(topic: str, depth: int, seconds: float) -> None:
-    rclpy.init()
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(True))   # ended by the measuring process
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("publish_cost_sub")
     node.create_subscription(amb_msg.Angle, topic, lambda data: None, qos(depth), raw=True)
     end = time.monotonic() + seconds
-    try:
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.1)
-    except ExternalShutdownException:   # terminated by the measuring process
-        pass
+    while time.monotonic() < end and not stop:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    node.destroy_node()
     rclpy.try_shutdown()
 
 
