@@ -7,7 +7,10 @@ machine vary by 20-30%):
    message sizes and QoS around the lockstep ring;
 2. real: `amb-hil run` of beam_voltage (ekf_saturation): plant_sim, estimator, controller and
    the recorder; steps/s as plant_sim reports it; messages lost, counted in the bag;
-3. free-running at 1 kHz: share of commands on time, p99 period error, p99 latency.
+3. free-running at 1 kHz: share of commands on time, p99 period error, p99 latency;
+4. where the time goes: real and bare processes swapped role by role (real plant with a bare
+   estimator and controller, the reverse, the real nodes with a bare sink instead of the
+   recorder), one run each.
 
     ./amb-hil bench            (or: python bench/graph_ring.py [steps] inside the environment)
 """
@@ -24,8 +27,11 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+import re
+import time
+
 from amb_bringup.bag_runs import read_by_step
-from amb_bringup.graph_run import run_graph
+from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, run_graph, write_params
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 3
@@ -45,6 +51,33 @@ def baseline(steps: int) -> float:
         for p in others:
             p.terminate()
             p.wait(timeout=20)
+    return float(out.split("steps_per_s")[1].split()[0])
+
+
+def mixed(steps: int, scenario: Path, tmp: Path, real: set[str]) -> float:
+    """One lockstep run with the roles in `real` played by the project's nodes and the others
+    by bare ring processes; the bare sink stands in for the recorder. Namespace /amb."""
+    script = str(ROOT / "bench" / "_ring_baseline.py")
+    params = write_params(tmp / "mixed.params.yaml", scenario, "ekf_saturation", tmp / "unused.mcap", record=False)
+    env = dict(os.environ)
+    bare = lambda role: subprocess.Popen([sys.executable, script, role, str(steps), "/amb"], env=env,  # noqa: E731
+                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    node = lambda exe, *extra: subprocess.Popen([str(exe.path), "--ros-args", "--params-file", str(params), *extra],  # noqa: E731
+                                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    others = [bare("sink")]
+    others.append(node(CONTROLLER) if "controller" in real else bare("controller"))
+    others.append(node(ESTIMATOR) if "estimator" in real else bare("estimator"))
+    time.sleep(3.0)   # the real nodes import numpy/scipy/control before they subscribe
+    plant = node(PLANT, "-p", "wait_for_subscribers:=2") if "plant" in real else bare("plant")
+    try:
+        out, err = plant.communicate(timeout=900)
+    finally:
+        for p in others:
+            p.terminate()
+            p.wait(timeout=20)
+    if "plant" in real:
+        found = re.search(r"\(([0-9.]+) samples/s\)", err)
+        return float(found.group(1)) if found else float("nan")
     return float(out.split("steps_per_s")[1].split()[0])
 
 
@@ -93,6 +126,11 @@ def main() -> int:
         failure = "; ".join(failures)
         free_failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0)
         free = plant_diagnostics(tmp / "free.mcap")
+        breakdown = [(label, mixed(steps, scenario, tmp, roles)) for label, roles in (
+            ("bare ring + bare sink", set()),
+            ("real plant, bare estimator + controller", {"plant"}),
+            ("bare plant, real estimator + controller", {"estimator", "controller"}),
+            ("real plant, estimator, controller; bare sink, no recorder", {"plant", "estimator", "controller"}))]
     print(f"lockstep ring, {steps} samples, median of {REPEATS} alternating runs each:")
     print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s   runs: {', '.join(f'{b:.0f}' for b in bases)}")
     print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   runs: {', '.join(f'{r:.0f}' for r in reals)}"
@@ -103,6 +141,9 @@ def main() -> int:
     for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
                 "period_error_max_us", "latency_p50_us", "latency_p99_us"):
         print(f"  {key:34s} {free.get(key, '-')}")
+    print(f"where the time goes, lockstep, {steps} samples, one run each:")
+    for label, rate in breakdown:
+        print(f"  {label:58s} {rate:8.0f} samples/s")
     return 0
 
 
