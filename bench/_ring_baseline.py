@@ -7,11 +7,13 @@ The plant role prints "steps_per_s <value>" when done.
 """
 from __future__ import annotations
 
+import signal
 import sys
 import time
 
 import rclpy
 from rclpy.experimental import EventsExecutor
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from amb_interfaces import msg as amb_msg
@@ -24,7 +26,9 @@ DT = 20e-6
 
 def main() -> int:
     role, steps, ns = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-    rclpy.init()
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(True))   # ended by bench/graph_ring.py
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(f"baseline_{role}")
     topic = lambda name: full_name(ns, name)  # noqa: E731
     state = {"done": False, "k": 0}
@@ -88,7 +92,7 @@ def main() -> int:
     executor = EventsExecutor()
     executor.add_node(node)
     deadline = time.monotonic() + 600
-    while not state["done"] and time.monotonic() < deadline:
+    while not state["done"] and not stop and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.1)
         if role != "plant" and node.count_publishers(topic("angle")) == 0 and state.get("seen_plant"):
             break

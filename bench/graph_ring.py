@@ -10,7 +10,7 @@ machine vary by 20-30%):
 3. free-running at 1 kHz: share of commands on time, p99 period error, p99 latency;
 4. where the time goes: real and bare processes swapped role by role (real plant with a bare
    estimator and controller, the reverse, the real nodes with a bare sink instead of the
-   recorder), one run each.
+   recorder), the combinations interleaved, REPEATS runs each, medians.
 
     ./amb-hil bench            (or: python bench/graph_ring.py [steps] inside the environment)
 """
@@ -60,21 +60,31 @@ def mixed(steps: int, scenario: Path, tmp: Path, real: set[str]) -> float:
     script = str(ROOT / "bench" / "_ring_baseline.py")
     params = write_params(tmp / "mixed.params.yaml", scenario, "ekf_saturation", tmp / "unused.mcap", record=False)
     env = dict(os.environ)
-    bare = lambda role: subprocess.Popen([sys.executable, script, role, str(steps), "/amb"], env=env,  # noqa: E731
-                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    node = lambda exe, *extra: subprocess.Popen([str(exe.path), "--ros-args", "--params-file", str(params), *extra],  # noqa: E731
-                                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def bare(role, out=subprocess.DEVNULL):
+        return subprocess.Popen([sys.executable, script, role, str(steps), "/amb"], env=env, stdout=out,
+                                stderr=out, text=True)
+
+    def node(exe, *extra, out=subprocess.DEVNULL):
+        return subprocess.Popen([str(exe.path), "--ros-args", "--params-file", str(params), *extra], env=env,
+                                stdout=out, stderr=out, text=True)
+
     others = [bare("sink")]
     others.append(node(CONTROLLER) if "controller" in real else bare("controller"))
     others.append(node(ESTIMATOR) if "estimator" in real else bare("estimator"))
     time.sleep(3.0)   # the real nodes import numpy/scipy/control before they subscribe
-    plant = node(PLANT, "-p", "wait_for_subscribers:=2") if "plant" in real else bare("plant")
+    plant = (node(PLANT, "-p", "wait_for_subscribers:=2", out=subprocess.PIPE) if "plant" in real
+             else bare("plant", out=subprocess.PIPE))
     try:
         out, err = plant.communicate(timeout=900)
     finally:
         for p in others:
             p.terminate()
-            p.wait(timeout=20)
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
     if "plant" in real:
         found = re.search(r"\(([0-9.]+) samples/s\)", err)
         return float(found.group(1)) if found else float("nan")
@@ -126,11 +136,15 @@ def main() -> int:
         failure = "; ".join(failures)
         free_failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0)
         free = plant_diagnostics(tmp / "free.mcap")
-        breakdown = [(label, mixed(steps, scenario, tmp, roles)) for label, roles in (
-            ("bare ring + bare sink", set()),
-            ("real plant, bare estimator + controller", {"plant"}),
-            ("bare plant, real estimator + controller", {"estimator", "controller"}),
-            ("real plant, estimator, controller; bare sink, no recorder", {"plant", "estimator", "controller"}))]
+        combinations = (("bare ring + bare sink", set()),
+                        ("real plant, bare estimator + controller", {"plant"}),
+                        ("bare plant, real estimator + controller", {"estimator", "controller"}),
+                        ("real plant, estimator, controller; bare sink, no recorder", {"plant", "estimator", "controller"}))
+        rates = {label: [] for label, _ in combinations}
+        for _ in range(REPEATS):   # interleaved, so a slow minute of the machine hits every combination
+            for label, roles in combinations:
+                rates[label].append(mixed(steps, scenario, tmp, roles))
+        breakdown = [(label, statistics.median(r), r) for label, r in rates.items()]
     print(f"lockstep ring, {steps} samples, median of {REPEATS} alternating runs each:")
     print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s   runs: {', '.join(f'{b:.0f}' for b in bases)}")
     print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   runs: {', '.join(f'{r:.0f}' for r in reals)}"
@@ -141,9 +155,9 @@ def main() -> int:
     for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
                 "period_error_max_us", "latency_p50_us", "latency_p99_us"):
         print(f"  {key:34s} {free.get(key, '-')}")
-    print(f"where the time goes, lockstep, {steps} samples, one run each:")
-    for label, rate in breakdown:
-        print(f"  {label:58s} {rate:8.0f} samples/s")
+    print(f"where the time goes, lockstep, {steps} samples, median of {REPEATS} interleaved runs each:")
+    for label, rate, runs in breakdown:
+        print(f"  {label:58s} {rate:8.0f} samples/s   runs: {', '.join(f'{r:.0f}' for r in runs)}")
     return 0
 
 
