@@ -7,7 +7,6 @@ import pytest
 from amb_core.amplifier import AmplifierMode
 from amb_core.beam.design import design_beam, ideal_source_check, load_setup
 from amb_core.beam.linear import design_model, flux_state_linearization
-from amb_core.beam.models import FluxStateModel
 from amb_core.beam.rig import load_beam_rig
 from amb_core.bh_curve import MU0
 from helpers import RIG, SETUPS, paper000

@@ -1,6 +1,7 @@
 """Every amb_interfaces message type crosses a process boundary over real rclpy / Fast DDS."""
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import subprocess
@@ -10,7 +11,7 @@ import time
 import rclpy
 from amb_interfaces import msg as amb_msg
 
-CONV = '''
+
 def to_plain(m):
     """Message -> nested dict/list of plain values (independent of rosidl helpers)."""
     if hasattr(m, "get_fields_and_field_types"):
@@ -18,8 +19,9 @@ def to_plain(m):
     if isinstance(m, (list, tuple)) or type(m).__name__ == "array":
         return [to_plain(v) for v in m]
     return m
-'''
-exec(CONV)
+
+
+CONV = inspect.getsource(to_plain)
 
 TYPES = ["Angle", "Position", "CoilCurrent", "FluxDensity", "CoilVoltage", "VoltageCommand",
          "CurrentReference", "StateEstimate", "TrueState"]

@@ -4,7 +4,7 @@ command of sample k, hold it over [t_k, t_k+1) while the plant integrates.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -33,7 +33,6 @@ class BeamRun:
     command: np.ndarray           # amplifier command of the sample
     reference: np.ndarray         # angle reference [rad]
     failure: str = ""             # why the run stopped early, if it did
-    notes: list[str] = field(default_factory=list)
 
     @property
     def true_design_state(self) -> np.ndarray:

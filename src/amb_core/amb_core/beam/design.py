@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import design as lin
 from ..amplifier import AmplifierMode
-from ..config import ConfigError, Section, load_yaml
+from ..config import load_yaml
 from .linear import (CONFIGURATIONS, LinearModel, amplifier_of, design_model, flux_state_linearization,
                      flux_to_current_coordinates)
 from .rig import BeamRig

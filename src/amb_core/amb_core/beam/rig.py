@@ -5,7 +5,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..bh_curve import BHCurve
-from ..config import ConfigError, Section, load_yaml
+from ..config import ConfigError, load_yaml
 from ..magnetics import Electromagnet, IdealIronCircuit, SaturatingCircuit, inductance
 
 
