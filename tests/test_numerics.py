@@ -1,0 +1,50 @@
+"""Small numerical helpers of amb_core against independent references."""
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from amb_core.design import steady_state_for_output, zoh
+from amb_core.timing import LoopTiming
+
+
+def test_zoh_equals_python_control_c2d():
+    rng = np.random.default_rng(3)
+    A, B = rng.standard_normal((4, 4)) * 500.0, rng.standard_normal((4, 2)) * 50.0
+    Ad, Bd = zoh(A, B, 20e-6)
+    ref = control.c2d(control.ss(A, B, np.eye(4), np.zeros((4, 2))), 20e-6, method="zoh")
+    np.testing.assert_allclose(Ad, ref.A, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(Bd, ref.B, rtol=1e-10, atol=1e-14)
+
+
+def test_reference_equilibrium_holds_the_output_with_symmetric_effort():
+    # unstable beam-like plant with two opposite inputs: theta'' = a theta + b (u2 - u1)
+    a, b = 3.7e6, 2.9e3
+    A = np.array([[0.0, 1.0], [a, 0.0]])
+    B = np.array([[0.0, 0.0], [-b, b]])
+    x, u = steady_state_for_output(A, B, np.array([1.0, 0.0]), 1e-3)
+    np.testing.assert_allclose(A @ x + B @ u, 0.0, atol=1e-9)
+    assert x[0] == pytest.approx(1e-3)
+    # smallest effort: both inputs share it equally, u2 - u1 = -a theta / b
+    assert u[0] == pytest.approx(-u[1])
+    assert u[1] - u[0] == pytest.approx(-a * 1e-3 / b)
+
+
+def test_loop_timing_counts_and_percentiles():
+    t = LoopTiming(nominal_period=1e-3)
+    periods = [1e-3] * 98 + [1.5e-3, 3e-3]
+    outcomes = ["on_time"] * 97 + ["late", "late", "missing"]
+    for p, o in zip(periods, outcomes):
+        t.tick(p, o)
+    for lat in np.linspace(100e-6, 200e-6, 101):
+        t.latency(lat)
+    s = t.summary()
+    assert (s["ticks"], s["on_time"], s["late"], s["missing"]) == (100, 97, 2, 1)
+    assert s["on_time_share"] == pytest.approx(0.97)
+    assert s["period_p50_us"] == pytest.approx(1000.0)
+    assert s["period_max_us"] == pytest.approx(3000.0)
+    assert s["period_error_max_us"] == pytest.approx(2000.0)
+    assert s["period_error_p50_us"] == pytest.approx(0.0, abs=1e-9)
+    assert s["latency_p50_us"] == pytest.approx(150.0)
+    assert s["latency_p99_us"] == pytest.approx(199.0)
