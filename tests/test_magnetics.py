@@ -9,7 +9,7 @@ import pytest
 from amb_core.beam.rig import load_beam_rig
 from amb_core.bh_curve import MU0, BHCurve, BHSegment
 from amb_core.magnetics import (IdealIronCircuit, SaturatingCircuit, force_from_flux, inductance,
-                                motion_voltage_coefficient)
+                                motion_voltage_coefficient, pair_stiffnesses)
 from helpers import RIG
 
 RIG_DATA = load_beam_rig(RIG)
@@ -48,6 +48,7 @@ def test_ideal_iron_matches_the_textbook_coefficients_of_eqs_7_and_10():
     assert inductance(c, i0, l0) == pytest.approx(MU0 * s * n * n / (2 * l0), rel=1e-12)
     ki = MU0 * n * n * i0 * s / l0 ** 2
     assert motion_voltage_coefficient(c, i0, l0) == pytest.approx(-ki / 2, rel=1e-12)
+    assert pair_stiffnesses(c, i0, l0) == pytest.approx((ki, MU0 * n * n * i0 ** 2 * s / l0 ** 3), rel=1e-12)
     # Table 1 of the paper: k_i = 340 N/A, k_x = 1.36e6 N/m, L = 0.0426 H (3 digits printed)
     assert ki == pytest.approx(340.0, rel=5e-3)
     assert ki * i0 / l0 == pytest.approx(1.36e6, rel=5e-3)

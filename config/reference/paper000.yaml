@@ -15,3 +15,8 @@ table2:
 min_angle_liftup_mrad:
   current2: {ekf_saturation: -1.39, ekf_classical: -1.42}
   current4: {ekf_saturation: -1.00, ekf_classical: -1.01}
+# Appendix A, Table 1: the linearisation figures that decide the turn count N (printed "2.280").
+table1:
+  current_stiffness_n_per_a: 340.0       # k_i
+  position_stiffness_n_per_m: 1360000.0  # k_x
+  inductance_h: 0.0426                   # L

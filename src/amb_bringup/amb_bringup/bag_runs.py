@@ -12,7 +12,8 @@ from mcap_ros2.decoder import DecoderFactory
 from amb_core.beam.closed_loop import BeamRun
 from amb_core.beam.design import BeamDesign
 from amb_core.beam.scenario import BeamScenario
-from amb_ros.topics import full_name
+from amb_ros.beam_messages import command_field
+from amb_ros.topics import DEFAULT_NAMESPACE, command_topic, full_name
 
 
 def read_by_step(path: str | Path, topics: dict[str, str]) -> dict[str, dict[int, object]]:
@@ -26,9 +27,9 @@ def read_by_step(path: str | Path, topics: dict[str, str]) -> dict[str, dict[int
     return out
 
 
-def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str, namespace: str = "/amb",
-               failure: str = "") -> BeamRun:
-    cmd = "voltage_command" if scenario.amplifier.value == "voltage" else "current_reference"
+def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
+               namespace: str = DEFAULT_NAMESPACE, failure: str = "") -> BeamRun:
+    cmd, _ = command_topic(scenario.amplifier)
     topics = {k: full_name(namespace, k) for k in ("sim/true_state", "angle", "current", "flux_density", "voltage",
                                                    "state_estimate", cmd)}
     data = read_by_step(path, topics)
@@ -39,7 +40,7 @@ def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
         raise ValueError(f"{path}: plant samples missing from the recording (have {n}, "
                          f"last step {steps[-1] if steps else None})")
     n_y = design.model.C.shape[0]
-    field = "voltage" if cmd == "voltage_command" else "current"
+    field = command_field(scenario.amplifier)
     truth = np.array([data["sim/true_state"][k].state for k in steps])
     measured = np.column_stack([[data["angle"][k].angle[0] for k in steps],
                                 np.array([data["current"][k].current for k in steps])])[:, :n_y]
@@ -51,12 +52,7 @@ def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
             if k < n:
                 rows[k] = getattr(m, attr)
         return rows
-    reference = np.zeros(n)
-    changes = scenario.reference_changes()
-    value = 0.0
-    for k in range(n):
-        value = changes.get(k, value)
-        reference[k] = value
+    reference = scenario.reference_series(n)
     return BeamRun(scenario, estimator, design, np.arange(n) * scenario.setup.sample_time,
                    truth[:, :4], truth[:, 4:6], np.array([data["flux_density"][k].flux_density for k in steps]),
                    np.array([data["voltage"][k].voltage for k in steps]), measured,

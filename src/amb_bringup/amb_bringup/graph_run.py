@@ -22,12 +22,12 @@ from amb_core.beam.design import design_beam
 from amb_core.beam.metrics import beam_metrics
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
+from amb_ros.topics import DEFAULT_NAMESPACE
 
 from .bag_runs import bag_to_run
 from .sim_report import print_scenario, stability_warnings
 
 STOP_TIMEOUT_S = 10.0
-NAMESPACE = "/amb"
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
         plant["rate_hz"] = float(rate_hz)
         controller["estimate_timeout"] = STALE_ESTIMATE_PERIODS / float(rate_hz)
     doc = {
-        "/**": {"ros__parameters": {"scenario": str(scenario_file.resolve()), "topic_namespace": NAMESPACE}},
+        "/**": {"ros__parameters": {"scenario": str(scenario_file.resolve()), "topic_namespace": DEFAULT_NAMESPACE}},
         "/plant_sim": {"ros__parameters": plant},
         "/estimator": {"ros__parameters": {"estimator": estimator, "mode": mode}},
         "/controller": {"ros__parameters": controller or {"estimate_timeout": 0.0}},
@@ -178,7 +178,7 @@ def main(args) -> int:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
     design = design_beam(scenario.rig, scenario.setup)
     try:
-        run = bag_to_run(bag, scenario, design, estimator, NAMESPACE, failure)
+        run = bag_to_run(bag, scenario, design, estimator, DEFAULT_NAMESPACE, failure)
     except (ValueError, OSError) as exc:
         print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)
         return 1

@@ -10,12 +10,11 @@ from rclpy.serialization import serialize_message
 
 from amb_ros.beam_messages import command_message, estimate_message, sensor_messages
 from amb_ros.qos import GRAPH_QOS
-from amb_ros.topics import full_name, graph_topics
+from amb_ros.topics import DEFAULT_NAMESPACE, full_name, graph_topics
 
 from .bag import BagWriter
 from .run_config import run_attachments, run_custom_data
 
-NAMESPACE = "/amb"
 
 
 def type_hash(type_name: str) -> str:
@@ -32,14 +31,14 @@ class OfflineRecorder:
     def __init__(self, path: Path, scenario, estimator: str, state_names):
         self.scenario, self.estimator, self.state_names = scenario, estimator, list(state_names)
         self.dt = scenario.setup.sample_time
-        self.types = graph_topics(NAMESPACE)
+        self.types = graph_topics(DEFAULT_NAMESPACE)
         self.writer = BagWriter(path, custom_data={**run_custom_data(scenario.source), "mode": "offline"})
         for name, data in run_attachments(scenario.source):
             self.writer.attach(name, data)
         self.registered: set[str] = set()
 
     def _write(self, relative: str, msg, k: int) -> None:
-        topic = full_name(NAMESPACE, relative)
+        topic = full_name(DEFAULT_NAMESPACE, relative)
         if topic not in self.registered:
             self.writer.add_topic(topic, self.types[topic], qos_profiles=[GRAPH_QOS], type_hash=type_hash(self.types[topic]))
             self.registered.add(topic)

@@ -25,7 +25,7 @@ from std_msgs.msg import Int64
 
 from amb_ros.node_main import main_for
 from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS
-from amb_ros.topics import DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
+from amb_ros.topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
 
 from .bag import BagWriter, type_hash_string
 from .run_config import run_custom_data, run_attachments
@@ -43,7 +43,7 @@ class RecorderNode(Node):
     def __init__(self):
         super().__init__("recorder")
         out = Path(self.declare_parameter("out", "runs/run.mcap").value)
-        namespace = self.declare_parameter("topic_namespace", "/amb").value
+        namespace = self.declare_parameter("topic_namespace", DEFAULT_NAMESPACE).value
         scenario = self.declare_parameter("scenario", "").value
         out.parent.mkdir(parents=True, exist_ok=True)
         self.writer = BagWriter(out, custom_data=run_custom_data(scenario))

@@ -1,13 +1,18 @@
 """`amb-hil reproduce`: our figures beside paper 000's (Appendix B Table 2, §4 lift-up minima)."""
 from __future__ import annotations
 
+import dataclasses
 import json
 
+import numpy as np
 import yaml
 
 from amb_core.beam.closed_loop import run_beam
-from amb_core.beam.design import design_beam, load_setup
+from amb_core.beam.design import design_beam, load_setup, output_scales, state_scales
+from amb_core.beam.linear import design_model
 from amb_core.beam.metrics import beam_metrics
+from amb_core.design import kalman_estimator
+from amb_core.magnetics import IdealIronCircuit, inductance, pair_stiffnesses
 from amb_core.beam.rig import load_beam_rig
 from amb_core.beam.scenario import load_beam_scenario
 
@@ -48,6 +53,51 @@ def table2_comparison(rig_path) -> list[dict]:
     return out
 
 
+def turns_from_table1(rig_path) -> dict[str, float]:
+    """N implied by each of Table 1's k_i, k_x, L: all scale with N^2 (eqs. (7), (10))."""
+    rig = load_beam_rig(rig_path)
+    one_turn = IdealIronCircuit(dataclasses.replace(rig.magnet, turns=1.0))
+    ki1, kx1 = pair_stiffnesses(one_turn, rig.bias_current, rig.nominal_gap)
+    l1 = inductance(one_turn, rig.bias_current, rig.nominal_gap)
+    t1 = published()["table1"]
+    return {"from k_i": float(np.sqrt(t1["current_stiffness_n_per_a"] / ki1)),
+            "from k_x": float(np.sqrt(t1["position_stiffness_n_per_m"] / kx1)),
+            "from L": float(np.sqrt(t1["inductance_h"] / l1))}
+
+
+# eq. (24) as printed, and our reading: 1% sensor noise on every output, Q scaled by 1/factor
+PRINTED_ESTIMATOR = {"process_std": [1.0, 1.0, 100.0, 100.0], "measurement_std": [0.01, 100.0, 100.0]}
+READ_MEASUREMENT_STD = [0.01, 0.01, 0.01]
+FACTORS = np.round(np.arange(3.0, 5.0001, 0.01), 2)
+
+
+def estimator_error(rig, configuration: str, process_std, measurement_std) -> float:
+    """Largest relative error (real or imaginary part) of the estimator eigenvalues against Table 2."""
+    m = design_model(rig, configuration, rig.circuit(saturating=False))
+    Q = np.diag((np.array(process_std) * state_scales(rig, configuration)) ** 2)
+    R = np.diag((np.array(measurement_std) * output_scales(rig, configuration)) ** 2)
+    _, poles = kalman_estimator(m.A, m.C, Q, R)
+    rows = eigen_rows(poles, published()["table2"][configuration]["estimator"])
+    return max(max(e_re, e_im) for _, _, e_re, e_im in rows)
+
+
+def estimator_weight_fit(rig_path) -> list[dict]:
+    """For (b) and (c): the error of the printed weights, and of our reading with Q/factor."""
+    rig = load_beam_rig(rig_path)
+    out = []
+    for configuration in ("current4", "voltage"):
+        printed = estimator_error(rig, configuration, **PRINTED_ESTIMATOR)
+        errors = [estimator_error(rig, configuration, np.array(PRINTED_ESTIMATOR["process_std"]) / np.sqrt(f),
+                                  READ_MEASUREMENT_STD) for f in FACTORS]
+        within = [float(f) for f, e in zip(FACTORS, errors) if e <= 0.01]
+        best = int(np.argmin(errors))
+        out.append({"configuration": configuration, "printed_max_err": printed,
+                    "best_factor": float(FACTORS[best]), "best_max_err": float(errors[best]),
+                    "factor_4_max_err": float(errors[int(np.argmin(np.abs(FACTORS - 4.0)))]),
+                    "factors_within_1pct": [min(within), max(within)] if within else []})
+    return out
+
+
 def liftup_comparison() -> list[dict]:
     out = []
     for setup, values in published()["min_angle_liftup_mrad"].items():
@@ -63,15 +113,26 @@ def liftup_comparison() -> list[dict]:
 
 def main(args) -> int:
     rig = repo_root() / "config" / "rigs" / "beam_saturating.yaml"
+    turns = turns_from_table1(rig)
     eig = table2_comparison(rig)
+    fit = estimator_weight_fit(rig)
     lift = liftup_comparison()
     if args.json:
-        print(json.dumps({"table2": eig, "min_angle_liftup": lift}, indent=2))
+        print(json.dumps({"turns_from_table1": turns, "table2": eig, "estimator_weight_fit": fit,
+                          "min_angle_liftup": lift}, indent=2))
         return 0
+    print(format_table(["Table 1 figure", "turns N"], [[k, v] for k, v in turns.items()],
+                       "Appendix A, Table 1: the turn count each printed figure implies (print: \"N 2.280\")"))
+    print()
     rows = [[e["setup"], e["part"], complex(*e["paper"]), complex(*e["ours"]), 100 * e["rel_err_real"],
              100 * e["rel_err_imag"]] for e in eig]
     print(format_table(["setup", "", "paper [1/s]", "ours [1/s]", "err Re [%]", "err Im [%]"], rows,
                        "Appendix B, Table 2: closed-loop eigenvalues (one per conjugate pair)"))
+    rows = [[f["configuration"], 100 * f["printed_max_err"], f["best_factor"], 100 * f["best_max_err"],
+             100 * f["factor_4_max_err"], "-".join(f"{v:g}" for v in f["factors_within_1pct"]) or "none"] for f in fit]
+    print(format_table(["setup", "printed: max err [%]", "best factor", "its max err [%]", "factor 4: max err [%]",
+                        "factors within 1%"], rows,
+                       "\nEstimator weights of (b), (c): eq. (24) as printed, and with R = (1% of each range)^2, Q/factor"))
     rows = [[x["setup"], x["scenario"], x["estimator"], x["paper_mrad"], x["ours_mrad"], x["stable"]] for x in lift]
     print(format_table(["setup", "scenario", "estimator", "paper [mrad]", "ours [mrad]", "stable"], rows,
                        "\n§4.1: minimum angle during the lift-up from 0.95 theta_0"))

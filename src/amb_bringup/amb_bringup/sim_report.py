@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 
 from amb_core.beam.closed_loop import run_beam
-from amb_core.beam.design import design_beam
+from amb_core.amplifier import AmplifierMode
+from amb_core.beam.design import design_beam, ideal_source_check
 from amb_core.beam.metrics import beam_metrics
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
@@ -76,8 +77,6 @@ def run_scenario(path: str, only: list[str] | None, out: str | None = None):
 
 def stability_warnings(design, amplifier) -> list[str]:
     """The design's own full-plant check, for the amplifier this scenario drives."""
-    from amb_core.beam.design import ideal_source_check
-    from amb_core.amplifier import AmplifierMode
     if amplifier is AmplifierMode.IDEAL_CURRENT:
         checks = [ideal_source_check(design)]
     else:

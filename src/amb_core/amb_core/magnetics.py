@@ -127,3 +127,12 @@ def motion_voltage_coefficient(circuit, current: float, gap: float) -> float:
     """k_u = d(psi)/dl [V s/m], the motion-induced voltage per gap speed, eq. (9); eq. (10) for ideal iron."""
     _, _, db_dl = circuit.flux_density_partials(current, gap)
     return circuit.magnet.turns * circuit.magnet.pole_area * db_dl
+
+
+def pair_stiffnesses(circuit, bias_current: float, gap: float) -> tuple[float, float]:
+    """(k_i, k_x) of two opposite electromagnets at the symmetric point, eqs. (6)-(7):
+    f = S/mu0 (B2^2 - B1^2) with i2,1 = i0 +- i_c and l2,1 = l0 -+ x, so
+    k_i = df/di_c = 4 S B dB/di / mu0 and k_x = df/dx = -4 S B dB/dl / mu0."""
+    b, db_di, db_dl = circuit.flux_density_partials(bias_current, gap)
+    s = circuit.magnet.pole_area
+    return 4.0 * s * b * db_di / MU0, -4.0 * s * b * db_dl / MU0

@@ -25,6 +25,13 @@ class LoopTiming:
         self.latencies: deque[float] = deque(maxlen=window)
         self.ticks = self.on_time = self.late = self.missing = 0
 
+    @staticmethod
+    def outcome(latest_command_step: int | None, previous_sample: int) -> str:
+        """A command answering the previous sample is on time, an older one late, none missing."""
+        if latest_command_step is None:
+            return "missing"
+        return "on_time" if latest_command_step == previous_sample else "late"
+
     def tick(self, period: float, outcome: str) -> None:
         """One loop iteration: its measured period and whether the command it applied answered
         the previous sample ('on_time'), an older one ('late') or none at all ('missing')."""

@@ -241,8 +241,7 @@ class PlantSimNode(GraphNode):
             deadline += period
             with self.lock:
                 latest = self.latest
-                outcome = ("missing" if latest is None else "on_time" if latest[0] == self.step else "late")
-                self.timing.tick(now - last_tick, outcome)
+                self.timing.tick(now - last_tick, LoopTiming.outcome(None if latest is None else latest[0], self.step))
             last_tick = now
             self.plant.step(latest[1] if latest is not None else self.safe_command)
             if self.step >= self.last_step:

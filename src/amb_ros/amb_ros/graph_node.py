@@ -11,7 +11,7 @@ from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 
 from .qos import DIAGNOSTICS_QOS
-from .topics import DIAGNOSTICS_TOPIC, full_name
+from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
 
 DIAGNOSTICS_PERIOD_S = 1.0
 
@@ -24,7 +24,7 @@ class GraphNode(Node):
         path = self.declare_parameter("scenario", "").value
         if not path:
             raise ConfigError("<ros parameters>", f"{name}.scenario", "missing parameter (path of a scenario YAML)")
-        self.namespace = self.declare_parameter("topic_namespace", "/amb").value
+        self.namespace = self.declare_parameter("topic_namespace", DEFAULT_NAMESPACE).value
         self.scenario = load_beam_scenario(path)
         self.design = design_beam(self.scenario.rig, self.scenario.setup)
         self.sample_time = self.scenario.setup.sample_time

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from amb_core.amplifier import AmplifierMode
 
+DEFAULT_NAMESPACE = "/amb"
+
 SENSOR_TOPICS = {  # relative name -> amb_interfaces type
     "angle": "Angle",
     "current": "CoilCurrent",

@@ -11,7 +11,7 @@ import numpy as np
 from ..controllers import LQStateFeedback
 from .design import BeamDesign, design_beam
 from .estimation import BeamEstimator
-from .linear import operating_command
+from .linear import command_offset
 from .plant import BeamPlant
 from .scenario import BeamScenario
 from .sensors import BeamSensors, sensor_noise_std
@@ -47,8 +47,7 @@ def make_sensors(design: BeamDesign, scenario: BeamScenario) -> BeamSensors:
 
 def make_controller(design: BeamDesign, scenario: BeamScenario) -> LQStateFeedback:
     m = design.model
-    offset = operating_command(design.rig, scenario.amplifier) - m.u_op
-    return LQStateFeedback(design.K, m.A, m.B, m.C, m.x_op, m.u_op, offset)
+    return LQStateFeedback(design.K, m.A, m.B, m.C, m.x_op, m.u_op, command_offset(design.rig, m, scenario.amplifier))
 
 
 def run_beam(scenario: BeamScenario, estimator_name: str, design: BeamDesign | None = None,

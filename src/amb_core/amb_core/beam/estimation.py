@@ -17,16 +17,15 @@ import numpy as np
 from ..amplifier import AmplifierMode
 from ..estimators import Estimate, ExtendedKalmanFilter, SteadyStateKalmanFilter
 from .design import BeamDesign
-from .linear import amplifier_of, flux_to_current_coordinates, operating_command
+from .linear import amplifier_of, command_offset, flux_to_current_coordinates
 from .models import AngleStateModel, FluxStateModel
 
 ESTIMATORS = ("steady_state", "ekf_saturation", "ekf_classical")
 
 
 def design_input(design: BeamDesign, command: np.ndarray, amplifier: AmplifierMode) -> np.ndarray:
-    """Command sent to the amplifier -> input of the design model (differs only for current2 on a
-    proportional current loop, whose bias reference includes the loop's static error)."""
-    return np.asarray(command, float) - operating_command(design.rig, amplifier) + design.model.u_op
+    """Command sent to the amplifier -> input of the design model."""
+    return np.asarray(command, float) - command_offset(design.rig, design.model, amplifier)
 
 
 class BeamEstimator:

@@ -58,6 +58,12 @@ def operating_command(rig: BeamRig, amplifier: AmplifierMode) -> np.ndarray:
     return np.array([value, value])
 
 
+def command_offset(rig: BeamRig, model: LinearModel, amplifier: AmplifierMode) -> np.ndarray:
+    """Amplifier command minus design-model input at the operating point. Non-zero only for
+    current2 on a proportional current loop, whose bias reference carries the loop's static error."""
+    return operating_command(rig, amplifier) - model.u_op
+
+
 def flux_state_linearization(rig: BeamRig, circuit, amplifier: AmplifierMode):
     """(A, B, x_op, u_op) of the flux-state model at the operating point."""
     model = FluxStateModel(rig, circuit, amplifier)

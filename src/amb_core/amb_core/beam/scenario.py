@@ -45,6 +45,13 @@ class BeamScenario:
         dt = self.setup.sample_time
         return {int(np.ceil(s.time / dt - 0.5)): s.angle for s in self.reference_steps}
 
+    def reference_series(self, samples: int) -> np.ndarray:
+        """The angle reference of samples 0..samples-1 (0 until the first step)."""
+        out = np.zeros(samples)
+        for k, angle in sorted(self.reference_changes().items()):
+            out[k:] = angle
+        return out
+
 
 def load_beam_scenario(path: str | Path) -> BeamScenario:
     top = load_yaml(path)

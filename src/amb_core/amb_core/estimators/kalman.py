@@ -6,7 +6,8 @@ Numerics: the gain and the NIS come from linear solves with S (never an explicit
 Cholesky factorisation that rejects an S that is not positive definite; the covariance update
 uses the Joseph form, which keeps P symmetric positive definite in floating point (eq. (21)'s
 (I - K C) P does not). numpy's solve is used rather than scipy's cho_solve: for the 1x1 to 3x3
-S here scipy's argument checking cost about a third of the whole filter step (bench/).
+S here scipy's argument checking outweighed the arithmetic (profiled; bench/beam_step_cost.py
+times the filter).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
 linearised estimator of paper 000 §4), in deviations from an operating point.
