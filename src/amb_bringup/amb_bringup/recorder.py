@@ -12,7 +12,14 @@ next sample while the recorder lags more than `max_recorder_lag` samples. Until 
 discovered a publisher on every per-sample topic it reports -2, and a plant with
 `wait_for_recorder` does not start.
 
-Parameters: out (path of the .mcap), topic_namespace (/amb), scenario (YAML path, attached).
+The recorder runs at a lower CPU priority (`niceness`, default 10): it is not on the control
+path, and on a machine with fewer cores than busy graph processes every time slice it takes
+from the plant, estimator or controller delays the ring. It still gets every core cycle they
+leave idle, and the back-pressure (lockstep) or the topics' deep history (free-running) covers
+the moments it lags.
+
+Parameters: out (path of the .mcap), topic_namespace (/amb), scenario (YAML path, attached),
+niceness (added to the process's nice value; 0 = unchanged).
 """
 from __future__ import annotations
 
@@ -25,6 +32,7 @@ from std_msgs.msg import Int64
 
 from amb_ros.node_main import main_for
 from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS
+from amb_ros.scheduling import lower_process_priority
 from amb_ros.topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
 
 from .bag import BagWriter, type_hash_string
@@ -32,6 +40,7 @@ from .run_config import run_custom_data, run_attachments
 
 DRAIN_IDLE_S = 0.3
 PROGRESS_PERIOD_S = 0.01
+DEFAULT_NICENESS = 10
 
 
 def message_class(type_name: str):
@@ -45,6 +54,9 @@ class RecorderNode(Node):
         out = Path(self.declare_parameter("out", "runs/run.mcap").value)
         namespace = self.declare_parameter("topic_namespace", DEFAULT_NAMESPACE).value
         scenario = self.declare_parameter("scenario", "").value
+        niceness = int(self.declare_parameter("niceness", DEFAULT_NICENESS).value)
+        if niceness > 0:
+            lower_process_priority(niceness)
         out.parent.mkdir(parents=True, exist_ok=True)
         self.writer = BagWriter(out, custom_data=run_custom_data(scenario))
         for name, data in run_attachments(scenario):

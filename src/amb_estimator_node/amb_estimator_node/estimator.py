@@ -1,9 +1,14 @@
 """estimator: any amb_core beam estimator as a ROS 2 node.
 
-Lockstep: sample k is estimated once the angle (and the coil currents, where the design measures
-them) of sample k and the command of sample k-1 have all arrived, whatever order DDS delivers
-them in. Free-running: once the sensors of sample k are in, with the latest command the plant
-can have applied (the newest with step <= k-1; the bias command before the first one).
+Sample k is estimated in two halves, so that only the cheap one lies on the ring's critical
+path: the prediction to k (the filter's model step with the command of sample k-1) runs as soon
+as that command has arrived, while the plant is still integrating; the correction with the
+measurement of k runs once the angle (and the coil currents, where the design measures them) of
+k are in. Lockstep always predicts with the command of sample k-1, whatever order DDS delivers
+the messages in. Free-running predicts with the command of k-1 if it came before the sensors
+of k, else with the newest one it has (the plant applied that one too; the bias command before
+the first). The arithmetic is the offline `step`'s, in the same order: a lockstep graph run
+equals `amb-hil sim`.
 The same sensor sample again (a plant re-publication) gets the estimate already computed for it.
 Malformed messages (wrong length, NaN/Inf, a step from the past that was never estimated) are
 rejected and counted on /diagnostics; they never reach the filter.
@@ -40,7 +45,8 @@ class EstimatorNode(GraphNode):
         self.last_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
         self.outputs = self.design.model.C.shape[0]
         self.estimator = None
-        self.next_step = 0
+        self.next_step = 0              # sample to correct next
+        self.predicted = False          # the filter already holds the prediction to next_step
         self.angles: dict[int, float] = {}
         self.currents: dict[int, list[float]] = {}
         self.commands: dict[int, list[float]] = {}
@@ -82,31 +88,39 @@ class EstimatorNode(GraphNode):
         self.accept(self.commands, msg, lambda: checked_values(getattr(msg, self.command_field), 2, "command"),
                     "command", False)
 
-    def ready(self, k: int) -> bool:
-        return (k in self.angles and (self.outputs == 1 or k in self.currents)
-                and (k == 0 or self.free_running or k - 1 in self.commands))
+    def sensors_ready(self, k: int) -> bool:
+        return k in self.angles and (self.outputs == 1 or k in self.currents)
 
-    def previous_command(self, k: int) -> list[float]:
+    def command_for(self, k: int) -> list[float] | None:
+        """The command to predict sample k with, or None while it is not known yet."""
         if not self.free_running:
             return self.commands.pop(k - 1, None)
+        if k - 1 not in self.commands and not self.sensors_ready(k):
+            return None
         for j in sorted(j for j in self.commands if j <= k - 1):
             self.last_command = self.commands.pop(j)
         return self.last_command
 
     def process(self) -> None:
-        while self.ready(self.next_step):
+        while True:
             k = self.next_step
+            if k > 0 and not self.predicted:
+                u_prev = self.command_for(k)
+                if u_prev is None:
+                    return
+                self.estimator.predict(u_prev)
+                self.predicted = True
+            if not self.sensors_ready(k):
+                return
             y = np.array([self.angles.pop(k), *self.currents.pop(k, [])][:self.outputs])
-            u_prev = self.previous_command(k)
             if self.estimator is None:
                 self.estimator = BeamEstimator(self.estimator_name, self.design, self.scenario.amplifier, y)
-            est = self.estimator.step(y, u_prev)
+            est = self.estimator.correct(y)
             msg = estimate_message(k, self.sample_time, self.estimator_name, self.design.model.state_names, est)
             self.pub.publish(msg)
             self.published[k] = msg
             self.published.pop(k - REPUBLISH_MEMORY, None)
             self.counts["estimates"] += 1
-            self.next_step = k + 1
-
+            self.next_step, self.predicted = k + 1, False
 
 main = main_for(EstimatorNode)

@@ -113,19 +113,19 @@ class PlantSimNode(GraphNode):
                 and self.count_publishers(self.command_topic) >= 1
                 and (not self.wait_for_recorder or self.recorder_progress >= -1))
 
-    def sample_messages(self, k: int) -> list:
-        """Messages of sample k, built once (a re-publication sends the same values)."""
-        sample = self.plant.sample()
-        truth = list(self.plant.state) + list(sample.currents)
-        return [(self.pubs[topic], msg) for topic, msg in
-                sensor_messages(k, self.sample_time, truth, self.sensors.read(sample), self.publish_clock)]
-
     def publish_sample(self, k: int) -> None:
+        """Publish the messages of sample k as they are built (the estimator's inputs first) and
+        keep them: a re-publication sends the same values."""
         if k == 0:
             self.run_start = time.monotonic()
         self.step = k
-        self.outbox = self.sample_messages(k)
-        self.send_outbox()
+        sample = self.plant.sample()
+        truth = [*self.plant.state, *sample.currents]
+        self.outbox = []
+        for topic, msg in sensor_messages(k, self.sample_time, truth, self.sensors.read(sample), self.publish_clock):
+            self.pubs[topic].publish(msg)
+            self.outbox.append((self.pubs[topic], msg))
+        self.last_publish = time.monotonic()
 
     def send_outbox(self) -> None:
         for pub, msg in self.outbox:

@@ -2,6 +2,8 @@
 recording (`amb-hil sim --out`), so both write the same topics with the same fields."""
 from __future__ import annotations
 
+from array import array
+
 import numpy as np
 from rosgraph_msgs.msg import Clock
 
@@ -15,20 +17,19 @@ from .topics import CLOCK_TOPIC, command_topic
 TRUE_STATE_NAMES = ["theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]", "current_1[A]", "current_2[A]"]
 
 
-def sensor_messages(k: int, dt: float, truth, reading: BeamReading, clock: bool = True) -> list[tuple[str, object]]:
-    """(topic, message) of sample k in publication order. What the estimator waits for (angle,
-    currents) goes first, so the ring's critical path carries two messages, not six; then the
-    applied voltages, flux densities, ground truth (plant state and true coil currents), clock."""
-    msgs = [
-        ("current", fill(amb_msg.CoilCurrent(current=list(reading.currents)), k, dt)),
-        ("angle", fill(amb_msg.Angle(angle=[reading.theta]), k, dt)),
-        ("voltage", fill(amb_msg.CoilVoltage(voltage=list(reading.voltages)), k, dt)),
-        ("flux_density", fill(amb_msg.FluxDensity(flux_density=list(reading.flux_densities)), k, dt)),
-        ("sim/true_state", fill(amb_msg.TrueState(state_names=TRUE_STATE_NAMES, state=[float(v) for v in truth]), k, dt)),
-    ]
+def sensor_messages(k: int, dt: float, truth, reading: BeamReading, clock: bool = True):
+    """(topic, message) of sample k in publication order, each built only when asked for, so a
+    publisher can send the first ones before the others exist. What the estimator waits for
+    (currents, angle) goes first: the ring's critical path carries two messages, not six; then
+    the applied voltages, flux densities, ground truth (plant state and true coil currents),
+    clock."""
+    yield "current", fill(amb_msg.CoilCurrent(current=array("d", reading.currents)), k, dt)
+    yield "angle", fill(amb_msg.Angle(angle=array("d", (reading.theta,))), k, dt)
+    yield "voltage", fill(amb_msg.CoilVoltage(voltage=array("d", reading.voltages)), k, dt)
+    yield "flux_density", fill(amb_msg.FluxDensity(flux_density=array("d", reading.flux_densities)), k, dt)
+    yield "sim/true_state", fill(amb_msg.TrueState(state_names=TRUE_STATE_NAMES, state=array("d", truth)), k, dt)
     if clock:
-        msgs.append((CLOCK_TOPIC, Clock(clock=stamp(k, dt))))
-    return msgs
+        yield CLOCK_TOPIC, Clock(clock=stamp(k, dt))
 
 
 def estimate_message(k: int, dt: float, estimator: str, state_names, est) -> amb_msg.StateEstimate:

@@ -70,7 +70,19 @@ class BeamEstimator:
         self.filter = ExtendedKalmanFilter(propagate, observe, Q * dt, design.R / dt, x0, P0)
 
     def step(self, measurement, previous_command) -> Estimate:
-        est = self.filter.step(np.asarray(measurement, float), self._input(previous_command))
+        """Estimate of sample k from its measurement and the command of sample k-1 (the first
+        call only corrects)."""
+        return self._in_design_coordinates(self.filter.step(np.asarray(measurement, float), self._input(previous_command)))
+
+    def predict(self, previous_command) -> None:
+        """First half of `step`: propagate with the command held over the last sample."""
+        self.filter.predict(self._input(previous_command))
+
+    def correct(self, measurement) -> Estimate:
+        """Second half of `step`: correct with the measurement of this sample."""
+        return self._in_design_coordinates(self.filter.correct(np.asarray(measurement, float)))
+
+    def _in_design_coordinates(self, est: Estimate) -> Estimate:
         if self._to_design is None:
             return est
         # flux states -> (theta, theta_dot, i1, i2): y rows of the model are (theta, i1, i2)

@@ -42,9 +42,21 @@ class ExtendedKalmanFilter:
         if self._first:
             self._first = False
         else:
-            x_pred, F = self.propagate(self.x, u_prev)
-            self.x = np.asarray(x_pred, dtype=float)
-            self.P = F @ self.P @ F.T + self.Qd
+            self.predict(u_prev)
+        return self.correct(y)
+
+    def predict(self, u_prev) -> None:
+        """x[k|k-1], P[k|k-1] from x[k-1|k-1] and the command held over the sample, eqs. (17)-(18).
+        Split from `correct` so that a node can predict as soon as the command is known and
+        only correct once the measurement arrives."""
+        self._first = False
+        x_pred, F = self.propagate(self.x, u_prev)
+        self.x = np.asarray(x_pred, dtype=float)
+        self.P = F @ self.P @ F.T + self.Qd
+
+    def correct(self, y) -> Estimate:
+        """x[k|k], P[k|k] from the measurement of sample k, eqs. (19)-(21)."""
+        self._first = False
         y_hat, C = self.observe(self.x)
         e = np.asarray(y, dtype=float) - y_hat
         PCt = self.P @ C.T
@@ -73,7 +85,15 @@ class SteadyStateKalmanFilter:
         if self._first:
             self._first = False
         else:
-            self.dx = self.Ad @ self.dx + self.Bd @ (np.asarray(u_prev, float) - self.u_op)
+            self.predict(u_prev)
+        return self.correct(y)
+
+    def predict(self, u_prev) -> None:
+        self._first = False
+        self.dx = self.Ad @ self.dx + self.Bd @ (np.asarray(u_prev, float) - self.u_op)
+
+    def correct(self, y) -> Estimate:
+        self._first = False
         e = (np.asarray(y, float) - self.y_op) - self.C @ self.dx
         self.dx = self.dx + self.M @ e
         return Estimate(self.dx + self.x_op, None, e, 0.0)
