@@ -1,8 +1,11 @@
 """Baseline of bench/graph_ring.py: minimal rclpy processes that only pass the beam graph's
 topics around the lockstep ring, with the same types, array sizes and QoS as the real nodes,
 plus one raw subscriber on every topic standing in for the recorder. No physics, no filter.
+Scheduling as in the real graph: the sink at the recorder's niceness, the ring roles at
+PRIORITY (SCHED_FIFO; 0 or absent: ordinary), as `realtime_priority` sets it for the nodes.
 
-    python bench/_ring_baseline.py ROLE STEPS NAMESPACE     ROLE: plant | estimator | controller | sink
+    python bench/_ring_baseline.py ROLE STEPS NAMESPACE [PRIORITY]
+    ROLE: plant | estimator | controller | sink
 The plant role prints "steps_per_s <value>" when done.
 """
 from __future__ import annotations
@@ -16,9 +19,11 @@ from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
+from amb_bringup.recorder import DEFAULT_NICENESS
 from amb_interfaces import msg as amb_msg
 from amb_ros.messages import fill, stamp
 from amb_ros.qos import GRAPH_QOS
+from amb_ros.scheduling import lower_process_priority, make_process_realtime
 from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
 
 DT = 20e-6
@@ -26,6 +31,7 @@ DT = 20e-6
 
 def main() -> int:
     role, steps, ns = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+    priority = int(sys.argv[4]) if len(sys.argv) > 4 else 0
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append(True))   # ended by bench/graph_ring.py
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
@@ -91,6 +97,12 @@ def main() -> int:
                                      lambda data: None, GRAPH_QOS, raw=True)
     executor = EventsExecutor()
     executor.add_node(node)
+    if role == "sink":
+        lower_process_priority(DEFAULT_NICENESS)
+    elif priority:
+        refused = make_process_realtime(priority)
+        if refused:
+            print(refused, file=sys.stderr)
     deadline = time.monotonic() + 600
     while not state["done"] and not stop and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.1)

@@ -1,16 +1,17 @@
 """Lockstep throughput of the real node graph against a bare ring, and free-running timing.
 
-In one run, baseline and real alternating REPEATS times (medians reported; single runs on this
-machine vary by 20-30%):
+In one run, for ordinary scheduling and for SCHED_FIFO (`--realtime-priority`, the ring's
+processes at RT_PRIORITY, baseline and real alike), baseline and real alternating REPEATS times
+(medians reported; single runs on this machine vary by 20-30%):
 1. baseline: bench/_ring_baseline.py, four minimal rclpy processes (plant, estimator,
-   controller roles and a raw subscriber on every topic) passing the same topics with the same
-   message sizes and QoS around the lockstep ring;
+   controller roles and a raw subscriber on every topic, at the recorder's niceness) passing
+   the same topics with the same message sizes and QoS around the lockstep ring;
 2. real: `amb-hil run` of beam_voltage (ekf_saturation): plant_sim, estimator, controller and
    the recorder; steps/s as plant_sim reports it; messages lost, counted in the bag;
-3. free-running at 1 kHz: share of commands on time, p99 period error, p99 latency;
-4. where the time goes: real and bare processes swapped role by role (real plant with a bare
-   estimator and controller, the reverse, the real nodes with a bare sink instead of the
-   recorder), the combinations interleaved, REPEATS runs each, medians.
+3. free-running at 1 kHz, both schedulings: share of commands on time, period error, latency;
+4. where the time goes (ordinary scheduling): real and bare processes swapped role by role
+   (real plant with a bare estimator and controller, the reverse, the real nodes with a bare
+   sink instead of the recorder), the combinations interleaved, REPEATS runs each, medians.
 
     ./amb-hil bench            (or: python bench/graph_ring.py [steps] inside the environment)
 """
@@ -35,18 +36,19 @@ from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, run_graph, write
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 3
+RT_PRIORITY = 50
 SCENARIO = ROOT / "config" / "scenarios" / "beam_voltage.yaml"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
-def baseline(steps: int) -> float:
+def baseline(steps: int, priority: int = 0) -> float:
     ns = f"/bench_{os.getpid()}"
     script = str(ROOT / "bench" / "_ring_baseline.py")
-    others = [subprocess.Popen([sys.executable, script, role, str(steps), ns], env=dict(os.environ))
+    others = [subprocess.Popen([sys.executable, script, role, str(steps), ns, str(priority)], env=dict(os.environ))
               for role in ("sink", "controller", "estimator")]
     try:
-        out = subprocess.run([sys.executable, script, "plant", str(steps), ns], capture_output=True, text=True,
-                             env=dict(os.environ), timeout=900).stdout
+        out = subprocess.run([sys.executable, script, "plant", str(steps), ns, str(priority)], capture_output=True,
+                             text=True, env=dict(os.environ), timeout=900).stdout
     finally:
         for p in others:
             p.terminate()
@@ -119,23 +121,39 @@ def lost_samples(bag: Path, steps: int) -> int:
     return sum(steps + 1 - len(set(v) & set(range(steps + 1))) for v in data.values())
 
 
+def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
+    """Baseline and real alternating REPEATS times at one scheduling."""
+    bases, reals, lost, failures = [], [], 0, []
+    for i in range(REPEATS):
+        bases.append(baseline(steps, priority))
+        bag = tmp / f"lockstep{i}.mcap"
+        failure, _ = run_graph(scenario, "ekf_saturation", bag, timeout_s=900, realtime_priority=priority)
+        failures += [failure] if failure else []
+        diagnostics = plant_diagnostics(bag)
+        reals.append(float(diagnostics.get("samples_per_s", "nan")))
+        lost += lost_samples(bag, steps)
+    return {"bases": bases, "reals": reals, "lost": lost, "failure": "; ".join(failures),
+            "scheduling": diagnostics.get("scheduling", "?")}
+
+
+def free_running(steps: int, scenario: Path, tmp: Path, priority: int) -> tuple[str, dict]:
+    failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0,
+                           realtime_priority=priority)
+    return failure, plant_diagnostics(tmp / "free.mcap")
+
+
+def runs(values) -> str:
+    return ", ".join(f"{v:.0f}" for v in values)
+
+
 def main() -> int:
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 3000
+    schedulings = (("ordinary scheduling", 0), (f"SCHED_FIFO {RT_PRIORITY}", RT_PRIORITY))
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         scenario = scenario_with(tmp, steps)
-        bases, reals, lost, failures = [], [], 0, []
-        for i in range(REPEATS):
-            bases.append(baseline(steps))
-            bag = tmp / f"lockstep{i}.mcap"
-            failure, _ = run_graph(scenario, "ekf_saturation", bag, timeout_s=900)
-            failures += [failure] if failure else []
-            reals.append(float(plant_diagnostics(bag).get("samples_per_s", "nan")))
-            lost += lost_samples(bag, steps)
-        base, real = statistics.median(bases), statistics.median(reals)
-        failure = "; ".join(failures)
-        free_failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0)
-        free = plant_diagnostics(tmp / "free.mcap")
+        locksteps = [(label, lockstep(steps, scenario, tmp, prio)) for label, prio in schedulings]
+        frees = [(label, *free_running(steps, scenario, tmp, prio)) for label, prio in schedulings]
         combinations = (("bare ring + bare sink", set()),
                         ("real plant, bare estimator + controller", {"plant"}),
                         ("bare plant, real estimator + controller", {"estimator", "controller"}),
@@ -145,19 +163,24 @@ def main() -> int:
             for label, roles in combinations:
                 rates[label].append(mixed(steps, scenario, tmp, roles))
         breakdown = [(label, statistics.median(r), r) for label, r in rates.items()]
-    print(f"lockstep ring, {steps} samples, median of {REPEATS} alternating runs each:")
-    print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s   runs: {', '.join(f'{b:.0f}' for b in bases)}")
-    print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   runs: {', '.join(f'{r:.0f}' for r in reals)}"
-          f"   {failure or 'ok'}")
-    print(f"  real / baseline                      {real / base:8.2f}")
-    print(f"  samples lost in the bags (7 topics)  {lost:8d}")
-    print(f"free-running at 1 kHz, {steps} samples: {free_failure or 'ok'}")
-    for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
-                "period_error_max_us", "latency_p50_us", "latency_p99_us"):
-        print(f"  {key:34s} {free.get(key, '-')}")
-    print(f"where the time goes, lockstep, {steps} samples, median of {REPEATS} interleaved runs each:")
-    for label, rate, runs in breakdown:
-        print(f"  {label:58s} {rate:8.0f} samples/s   runs: {', '.join(f'{r:.0f}' for r in runs)}")
+    for label, r in locksteps:
+        base, real = statistics.median(r["bases"]), statistics.median(r["reals"])
+        print(f"lockstep ring, {label} (nodes report: {r['scheduling']}), {steps} samples, "
+              f"median of {REPEATS} alternating runs each:")
+        print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s   runs: {runs(r['bases'])}")
+        print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   runs: {runs(r['reals'])}"
+              f"   {r['failure'] or 'ok'}")
+        print(f"  real / baseline                      {real / base:8.2f}")
+        print(f"  samples lost in the bags (7 topics)  {r['lost']:8d}")
+    for label, failure, free in frees:
+        print(f"free-running at 1 kHz, {label} (nodes report: {free.get('scheduling', '?')}), {steps} samples: "
+              f"{failure or 'ok'}")
+        for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
+                    "period_error_max_us", "latency_p50_us", "latency_p99_us"):
+            print(f"  {key:34s} {free.get(key, '-')}")
+    print(f"where the time goes, lockstep, ordinary scheduling, {steps} samples, median of {REPEATS} interleaved runs each:")
+    for label, rate, values in breakdown:
+        print(f"  {label:58s} {rate:8.0f} samples/s   runs: {runs(values)}")
     return 0
 
 

@@ -67,6 +67,19 @@ def cmd_bench(args) -> int:
     return status
 
 
+def add_graph_options(parser) -> None:
+    """Options of a node graph run, shared by `run` and `params`."""
+    parser.add_argument("scenario", help="scenario file, e.g. config/scenarios/beam_voltage.yaml")
+    parser.add_argument("--estimator", help="estimator of the run (default ekf_saturation)")
+    parser.add_argument("--free-running", type=float, metavar="HZ", help="free-running at HZ instead of lockstep")
+    parser.add_argument("--realtime-priority", type=int, default=0, metavar="P",
+                        help="run plant, estimator and controller under SCHED_FIFO priority P (1-99; needs "
+                             "CAP_SYS_NICE or an rtprio limit; refused = a warning and ordinary scheduling)")
+    parser.add_argument("--tick-spin", type=float, default=0.0, metavar="S",
+                        help="free-running: poll the clock for the last S seconds before each tick instead of "
+                             "sleeping (e.g. 0.0004: ticks on time to a few us, costs S x rate of a core)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="amb-hil", description="AMB HIL: design, simulate and test magnetic-bearing control.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -87,25 +100,21 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_sim)
 
     g = sub.add_parser("run", help="run a scenario as a ROS 2 node graph, recorded to MCAP; metrics from the bag")
-    g.add_argument("scenario", help="scenario file, e.g. config/scenarios/beam_voltage.yaml")
-    g.add_argument("--estimator", help="estimator of the run (default ekf_saturation)")
+    add_graph_options(g)
     g.add_argument("--out", help="bag path (default runs/<scenario>.mcap)")
     g.add_argument("--plot", help="write a PNG of the recorded run")
-    g.add_argument("--free-running", type=float, metavar="HZ", help="free-running at HZ instead of lockstep")
     g.set_defaults(func=cmd_run)
 
     q = sub.add_parser("params", help="write the ROS 2 parameters file of a scenario's nodes (for ros2 run)")
-    q.add_argument("scenario")
-    q.add_argument("--estimator", help="estimator of the run (default ekf_saturation)")
+    add_graph_options(q)
     q.add_argument("--out", help="parameters file (default runs/<scenario>.params.yaml)")
-    q.add_argument("--free-running", type=float, metavar="HZ", help="free-running at HZ instead of lockstep")
     q.set_defaults(func=cmd_params)
 
     m = sub.add_parser("demo", help="the beam lift-up of paper 000 §4.1 (b) as a recorded node graph: "
                                     "metrics table, runs/demo.mcap, runs/demo.png")
     m.add_argument("--plot", help="PNG path (default runs/demo.png)")
     m.add_argument("--out", help="bag path (default runs/demo.mcap)")
-    m.set_defaults(func=cmd_demo, estimator="ekf_saturation", free_running=None)
+    m.set_defaults(func=cmd_demo, estimator="ekf_saturation", free_running=None, realtime_priority=0, tick_spin=0.0)
 
     r = sub.add_parser("reproduce", help="print our figures beside paper 000's (Table 2, lift-up minimum angles)")
     r.add_argument("--json", action="store_true")

@@ -59,21 +59,27 @@ RECORDER_LAG = 400
 
 
 def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, record: bool,
-                 rate_hz: float | None = None) -> Path:
+                 rate_hz: float | None = None, realtime_priority: int = 0, tick_spin: float = 0.0) -> Path:
     """A ROS 2 parameters file for every node of the run (also usable with `ros2 run ... --params-file`).
-    rate_hz: free-running at that rate; None: lockstep."""
+    rate_hz: free-running at that rate; None: lockstep. realtime_priority: SCHED_FIFO priority of
+    the plant, estimator and controller (0: ordinary scheduling). tick_spin: free-running plant
+    polls the clock for this long before each tick."""
     mode = "lockstep" if rate_hz is None else "free_running"
     plant = {"wait_for_subscribers": 2 if record else 1, "mode": mode, "wait_for_recorder": record,
              "max_recorder_lag": RECORDER_LAG if record and rate_hz is None else 0}
     controller = {}
+    estimator_params = {"estimator": estimator, "mode": mode}
+    for node in (plant, controller, estimator_params):
+        node["realtime_priority"] = int(realtime_priority)
     if rate_hz is not None:
         plant["rate_hz"] = float(rate_hz)
+        plant["tick_spin"] = float(tick_spin)
         controller["estimate_timeout"] = STALE_ESTIMATE_PERIODS / float(rate_hz)
     doc = {
         "/**": {"ros__parameters": {"scenario": str(scenario_file.resolve()), "topic_namespace": DEFAULT_NAMESPACE}},
         "/plant_sim": {"ros__parameters": plant},
-        "/estimator": {"ros__parameters": {"estimator": estimator, "mode": mode}},
-        "/controller": {"ros__parameters": controller or {"estimate_timeout": 0.0}},
+        "/estimator": {"ros__parameters": estimator_params},
+        "/controller": {"ros__parameters": {"estimate_timeout": 0.0, **controller}},
         "/recorder": {"ros__parameters": {"out": str(bag.resolve())}},
     }
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -119,10 +125,11 @@ class Graph:
 
 
 def run_graph(scenario_file: Path, estimator: str, bag: Path, timeout_s: float | None = None,
-              rate_hz: float | None = None) -> tuple[str, int]:
+              rate_hz: float | None = None, realtime_priority: int = 0, tick_spin: float = 0.0) -> tuple[str, int]:
     """Run the graph to the end of the scenario (lockstep, or free-running at rate_hz).
     Returns (failure message or '', plant exit code)."""
-    params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator, bag, record=True, rate_hz=rate_hz)
+    params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator, bag, record=True, rate_hz=rate_hz,
+                          realtime_priority=realtime_priority, tick_spin=tick_spin)
     graph = Graph(params)
     failure, code = "", 0
     try:
@@ -156,6 +163,12 @@ def scenario_and_estimator(args):
     estimator = args.estimator or default_estimator(scenario)
     if estimator not in scenario.estimators:
         raise ConfigError(scenario_file, "estimators", f"--estimator {estimator} is not listed in this scenario")
+    if not 0 <= args.realtime_priority <= 99:
+        raise ConfigError("<command line>", "--realtime-priority",
+                          f"must be 0 (ordinary scheduling) or a SCHED_FIFO priority 1-99, got {args.realtime_priority}")
+    if args.tick_spin and (args.free_running is None or not 0 < args.tick_spin < 1.0 / args.free_running):
+        raise ConfigError("<command line>", "--tick-spin",
+                          f"needs --free-running and must be shorter than its period, got {args.tick_spin}")
     return scenario_file, scenario, estimator
 
 
@@ -163,7 +176,7 @@ def params_main(args) -> int:
     scenario_file, scenario, estimator = scenario_and_estimator(args)
     out = Path(args.out or f"runs/{scenario.name}.params.yaml")
     write_params(out, scenario_file, estimator, out.with_suffix("").with_suffix(".mcap"), record=False,
-                 rate_hz=args.free_running)
+                 rate_hz=args.free_running, realtime_priority=args.realtime_priority, tick_spin=args.tick_spin)
     print(out)
     return 0
 
@@ -173,7 +186,8 @@ def main(args) -> int:
     bag = Path(args.out or f"runs/{scenario.name}.mcap")
     mode = "lockstep" if args.free_running is None else f"free-running at {args.free_running:g} Hz"
     print(f"running {scenario.name} as a node graph ({estimator}, {mode}), recording to {bag}", file=sys.stderr, flush=True)
-    failure, _ = run_graph(scenario_file, estimator, bag, rate_hz=args.free_running)
+    failure, _ = run_graph(scenario_file, estimator, bag, rate_hz=args.free_running,
+                           realtime_priority=args.realtime_priority, tick_spin=args.tick_spin)
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
     design = design_beam(scenario.rig, scenario.setup)

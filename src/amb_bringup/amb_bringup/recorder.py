@@ -54,9 +54,7 @@ class RecorderNode(Node):
         out = Path(self.declare_parameter("out", "runs/run.mcap").value)
         namespace = self.declare_parameter("topic_namespace", DEFAULT_NAMESPACE).value
         scenario = self.declare_parameter("scenario", "").value
-        niceness = int(self.declare_parameter("niceness", DEFAULT_NICENESS).value)
-        if niceness > 0:
-            lower_process_priority(niceness)
+        self.niceness = int(self.declare_parameter("niceness", DEFAULT_NICENESS).value)
         out.parent.mkdir(parents=True, exist_ok=True)
         self.writer = BagWriter(out, custom_data=run_custom_data(scenario))
         for name, data in run_attachments(scenario):
@@ -72,6 +70,11 @@ class RecorderNode(Node):
         self._ready = False
         self.progress_pub = self.create_publisher(Int64, full_name(namespace, RECORDER_PROGRESS_TOPIC), GRAPH_QOS)
         self.create_timer(PROGRESS_PERIOD_S, self.publish_progress)
+
+    def set_scheduling(self) -> None:
+        """Called once the executor (and every middleware thread) exists."""
+        if self.niceness > 0:
+            lower_process_priority(self.niceness)
 
     def ready(self) -> bool:
         """Every per-sample topic of the graph has a publisher this node has discovered (one of

@@ -18,12 +18,14 @@ per-sample topic (/amb/recorder/progress >= -1). In lockstep with `max_recorder_
 the next sample while the recorder is more than that many samples behind, so a long run loses
 nothing.
 
-Parameters: scenario (YAML path), topic_namespace (/amb), mode, rate_hz, stall_timeout [s],
+Parameters: scenario (YAML path), topic_namespace (/amb), mode, rate_hz, tick_spin [s] (free-running:
+poll the clock for this long before each tick instead of sleeping), stall_timeout [s],
 max_stall_retries, wait_for_subscribers (subscribers of /amb/angle to wait for before sample 0),
 publish_clock, wait_for_recorder, max_recorder_lag (samples, 0 = no recorder back-pressure).
 """
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -59,6 +61,10 @@ class PlantSimNode(GraphNode):
         self.rate_hz = float(self.declare_parameter("rate_hz", 1000.0).value)
         if not self.rate_hz > 0:
             raise ConfigError("<ros parameters>", "plant_sim.rate_hz", f"must be positive, got {self.rate_hz}")
+        self.tick_spin = float(self.declare_parameter("tick_spin", 0.0).value)
+        if not 0.0 <= self.tick_spin < 1.0 / self.rate_hz:
+            raise ConfigError("<ros parameters>", "plant_sim.tick_spin",
+                              f"must be at least 0 and shorter than the period 1/rate_hz, got {self.tick_spin}")
         self.stall_timeout = self.declare_parameter("stall_timeout", 0.2).value
         self.max_retries = self.declare_parameter("max_stall_retries", 25).value
         self.wait_for = self.declare_parameter("wait_for_subscribers", 1).value
@@ -226,17 +232,26 @@ class PlantSimNode(GraphNode):
         self.send_outbox()
 
     def free_run(self) -> None:
-        """Tick thread: absolute deadlines (no drift), sleep only (busy waiting starves the other
-        processes on a 2-core machine)."""
+        """Tick thread: absolute deadlines (no drift). It sleeps until `tick_spin` seconds before
+        the deadline and polls the clock for the rest: a sleep alone ended up to 0.4-0.8 ms late
+        on this machine's virtual CPUs even under SCHED_FIFO with 1 ns timer slack, polling the
+        last 0.4 ms cut the p99 lateness to a few us at about a third of a core (see
+        docs/performance.md). tick_spin = 0 sleeps only and costs nothing. Under SCHED_FIFO (`realtime_priority`) the tick thread
+        runs one priority above the graph's other real-time threads: it is the rig's clock, and
+        a tick must not wait for an estimator or controller thread that happens to hold a core."""
+        if self.scheduling.startswith("SCHED_FIFO"):
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(min(99, self.realtime_priority + 1)))
         period = 1.0 / self.rate_hz
         self.publish_times[0] = time.monotonic()
         self.publish_sample(0)
         last_tick = time.monotonic()
         deadline = last_tick + period
         while self.exit_code is None:
-            delay = deadline - time.monotonic()
+            delay = deadline - self.tick_spin - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
+            while time.monotonic() < deadline:   # the last tick_spin seconds: poll, releasing the GIL
+                time.sleep(0)
             now = time.monotonic()
             deadline += period
             with self.lock:

@@ -11,6 +11,7 @@ from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 
 from .qos import DIAGNOSTICS_QOS
+from .scheduling import make_process_realtime
 from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
 
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -31,6 +32,11 @@ class GraphNode(Node):
         self.counts: Counter[str] = Counter()
         self.last_problem = ""
         self.exit_code: int | None = None
+        self.realtime_priority = int(self.declare_parameter("realtime_priority", 0).value)
+        if not 0 <= self.realtime_priority <= 99:
+            raise ConfigError("<ros parameters>", f"{name}.realtime_priority",
+                              f"must be 0 (ordinary scheduling) or a SCHED_FIFO priority 1-99, got {self.realtime_priority}")
+        self.scheduling = "ordinary"
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
 
@@ -50,6 +56,7 @@ class GraphNode(Node):
         status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
         status.message = f"{problems} messages rejected, last: {self.last_problem}" if problems else "ok"
         values = {k: str(v) for k, v in sorted(self.counts.items())}
+        values["scheduling"] = self.scheduling
         values.update(self.diagnostic_values())
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
@@ -59,6 +66,19 @@ class GraphNode(Node):
     def finish(self, code: int = 0) -> None:
         self.publish_diagnostics()
         self.exit_code = code
+
+    def set_scheduling(self) -> None:
+        """Called once the executor (and with it every middleware thread) exists: with
+        `realtime_priority` > 0 every thread of the process becomes SCHED_FIFO. Refused (no
+        privilege) is a warning and ordinary scheduling, not an error: the graph still runs."""
+        if self.realtime_priority == 0:
+            return
+        refused = make_process_realtime(self.realtime_priority)
+        if refused:
+            self.get_logger().warning(f"{refused}; running with ordinary scheduling")
+            self.scheduling = f"ordinary ({refused})"
+        else:
+            self.scheduling = f"SCHED_FIFO {self.realtime_priority}"
 
     def drain(self, executor) -> None:
         """Called once after the main loop ends, before close()."""

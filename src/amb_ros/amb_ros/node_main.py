@@ -37,6 +37,7 @@ def run_node(node_class, argv=None) -> int:
             return EXIT_CONFIG
         executor = EventsExecutor()
         executor.add_node(node)
+        node.set_scheduling()
         while stop["signal"] is None and node.exit_code is None:
             executor.spin_once(timeout_sec=0.1)
         node.drain(executor)

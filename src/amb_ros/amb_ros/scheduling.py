@@ -28,15 +28,22 @@ def lower_process_priority(niceness: int) -> None:
             pass
 
 
-def make_current_thread_realtime(priority: int) -> str:
-    """Run the calling thread under SCHED_FIFO at `priority` (1-99) with a timer slack of 1 ns,
-    so its sleeps end on time instead of up to the default 50 us late and no ordinary thread
-    delays it. Returns '' on success, else why not (e.g. no CAP_SYS_NICE and no rtprio limit):
-    the thread then keeps its ordinary scheduling."""
+def make_process_realtime(priority: int) -> str:
+    """Run every thread of this process under SCHED_FIFO at `priority` (1-99), the calling
+    thread with a timer slack of 1 ns (its sleeps end on time instead of up to 50 us late).
+    A real-time thread runs as soon as it is woken, ahead of every ordinary thread, which is
+    what a control loop sharing its cores with a recorder or a desktop needs; the kernel's RT
+    throttling still leaves ordinary threads 5% of each second. Threads started later inherit
+    the policy of the thread that starts them. Returns '' on success, else why not (no
+    CAP_SYS_NICE and no rtprio limit, see `ulimit -r`): the process then keeps its ordinary
+    scheduling."""
     try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(PR_SET_TIMERSLACK, 1, 0, 0, 0)
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        ctypes.CDLL(None).prctl(PR_SET_TIMERSLACK, 1, 0, 0, 0)
+        for tid in _threads():
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            except ProcessLookupError:   # a thread that ended meanwhile
+                pass
     except (OSError, AttributeError) as exc:
         return f"SCHED_FIFO {priority} refused: {exc}"
     return ""
