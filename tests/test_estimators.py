@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
+from amb_core.amplifier import AmplifierMode
 from amb_core.beam.design import design_beam, load_setup
 from amb_core.beam.rig import load_beam_rig
 from amb_core.estimators import ExtendedKalmanFilter
@@ -52,3 +53,47 @@ def test_covariance_stays_symmetric_positive_definite_and_gain_converges_to_stea
         assert np.linalg.eigvalsh(P).min() > 0.0
     # posterior P and steady-state prior P_prior: P_prior = Ad P Ad^T + Qd at the fixed point
     np.testing.assert_allclose(Ad @ ekf.P @ Ad.T + Qd, d.P_prior, rtol=1e-5)
+
+
+def test_predict_and_correct_halves_each_equal_filterpy_predict_and_update():
+    """The estimator node runs the two halves at different times (the prediction as soon as the
+    command is in): each half on its own must be the textbook step."""
+    d, Ad, Bd, C, Qd, Rd = linear_beam("voltage")
+    x0, P0 = np.array([1e-3, 0.0, 1e-5, -1e-5]), np.diag([1e-6, 1e2, 1e-8, 1e-8])
+    ekf = ExtendedKalmanFilter(lambda x, u: (Ad @ x + Bd @ u, Ad), lambda x: (C @ x, C), Qd, Rd, x0, P0)
+    kf = KalmanFilter(dim_x=4, dim_z=3, dim_u=2)
+    kf.x, kf.P, kf.F, kf.B, kf.H, kf.Q, kf.R = x0.copy(), P0.copy(), Ad, Bd, C, Qd, Rd
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        u = rng.standard_normal(2)
+        ekf.predict(u)
+        kf.predict(u=u)
+        np.testing.assert_allclose(ekf.x, kf.x, rtol=1e-9, atol=1e-15)
+        np.testing.assert_allclose(ekf.P, kf.P, rtol=1e-9, atol=1e-24)
+        y = C @ kf.x + rng.standard_normal(3) * np.sqrt(np.diag(Rd))
+        est = ekf.correct(y)
+        kf.update(y)
+        np.testing.assert_allclose(est.state, kf.x, rtol=1e-5, atol=1e-12)
+
+
+def test_beam_estimators_split_into_predict_and_correct_give_the_offline_step_bit_for_bit():
+    """What makes a lockstep graph run equal `amb-hil sim`: the node's predict-then-correct is
+    the same arithmetic in the same order as the offline loop's step."""
+    from amb_core.beam.estimation import ESTIMATORS, BeamEstimator
+    from amb_core.beam.linear import operating_command
+    for setup in ("current2", "voltage"):
+        d = design_beam(load_beam_rig(RIG), load_setup(SETUPS, setup))
+        amplifier = {"current2": AmplifierMode.IDEAL_CURRENT, "voltage": AmplifierMode.VOLTAGE}[setup]
+        rng = np.random.default_rng(11)
+        u0 = np.asarray(operating_command(d.rig, amplifier), float)
+        y0 = d.model.y_op + np.concatenate([[1e-3], np.zeros(d.model.C.shape[0] - 1)])
+        for name in ESTIMATORS:
+            whole, split = (BeamEstimator(name, d, amplifier, y0) for _ in range(2))
+            for k in range(20):
+                y = y0 + 1e-4 * rng.standard_normal(y0.size)
+                u = u0 * (1.0 + 0.01 * rng.standard_normal(2))
+                a = whole.step(y, u)
+                if k:
+                    split.predict(u)
+                b = split.correct(y)
+                assert np.array_equal(a.state, b.state) and a.nis == b.nis, (setup, name, k)

@@ -20,7 +20,7 @@ from amb_core.beam.design import design_beam
 from amb_core.beam.scenario import load_beam_scenario
 from amb_interfaces import msg as amb_msg
 from amb_ros.qos import GRAPH_QOS
-from helpers import short_scenario
+from helpers import CONFIG, short_scenario
 
 EXECUTABLES = [PLANT, ESTIMATOR, CONTROLLER, RECORDER]
 
@@ -34,6 +34,14 @@ def test_executable_is_where_ros2_run_finds_it_and_rejects_a_missing_scenario(ex
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and f"{exe.node}.scenario: missing parameter" in lines[0], proc.stderr
+
+
+def test_node_refuses_an_out_of_range_realtime_priority_with_one_line():
+    scenario = CONFIG / "scenarios" / "beam_voltage.yaml"
+    proc = subprocess.run([str(CONTROLLER.path), "--ros-args", "-p", f"scenario:={scenario}", "-p", "realtime_priority:=120"],
+                          capture_output=True, text=True, timeout=60, env=dict(os.environ))
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "controller.realtime_priority: must be 0" in lines[0], proc.stderr
 
 
 @pytest.fixture(scope="module")
@@ -155,10 +163,12 @@ def test_offline_sim_writes_the_same_bag_as_the_graph(voltage_run, tmp_path):
 
 
 def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
+    """Free-running with the real-time options (SCHED_FIFO where permitted, a polled tick)."""
     from mcap_ros2.decoder import DecoderFactory
     scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.004, step_time=0.002)
     bag = tmp_path / "free.mcap"
-    failure, code = run_graph(scenario_file, "steady_state", bag, timeout_s=120, rate_hz=500.0)
+    failure, code = run_graph(scenario_file, "steady_state", bag, timeout_s=120, rate_hz=500.0,
+                              realtime_priority=10, tick_spin=0.0005)
     assert failure == "" and code == 0
     steps = load_beam_scenario(scenario_file).steps
     data = read_by_step(bag, {"truth": "/amb/sim/true_state", "angle": "/amb/angle"})
@@ -170,6 +180,7 @@ def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
                 if status.name == "plant_sim":
                     last = {kv.key: kv.value for kv in status.values}
     assert last is not None and last["mode"] == "free_running"
+    assert last["scheduling"] == "SCHED_FIFO 10" or last["scheduling"].startswith("ordinary (SCHED_FIFO 10 refused")
     # one tick per published sample (it applies the command answering that sample), each classified once
     ticks = int(last["ticks"])
     assert ticks == steps + 1
