@@ -8,7 +8,8 @@ processes at RT_PRIORITY, baseline and real alike), baseline and real alternatin
    the same topics with the same message sizes and QoS around the lockstep ring;
 2. real: `amb-hil run` of beam_voltage (ekf_saturation): plant_sim, estimator, controller and
    the recorder; steps/s as plant_sim reports it; messages lost, counted in the bag;
-3. free-running at 1 kHz, both schedulings: share of commands on time, period error, latency;
+3. free-running at 1 kHz: ordinary, SCHED_FIFO, SCHED_FIFO with a polled tick (`--tick-spin`):
+   share of commands on time, period error, latency;
 4. where the time goes (ordinary scheduling): real and bare processes swapped role by role
    (real plant with a bare estimator and controller, the reverse, the real nodes with a bare
    sink instead of the recorder), the combinations interleaved, REPEATS runs each, medians.
@@ -37,6 +38,7 @@ from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, run_graph, write
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 3
 RT_PRIORITY = 50
+TICK_SPIN = 4e-4     # free-running: the plant polls the clock for the last 0.4 ms (bench/tick_wake.py)
 SCENARIO = ROOT / "config" / "scenarios" / "beam_voltage.yaml"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
@@ -136,9 +138,9 @@ def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
             "scheduling": diagnostics.get("scheduling", "?")}
 
 
-def free_running(steps: int, scenario: Path, tmp: Path, priority: int) -> tuple[str, dict]:
+def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin: float) -> tuple[str, dict]:
     failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0,
-                           realtime_priority=priority)
+                           realtime_priority=priority, tick_spin=tick_spin)
     return failure, plant_diagnostics(tmp / "free.mcap")
 
 
@@ -153,7 +155,9 @@ def main() -> int:
         tmp = Path(tmp)
         scenario = scenario_with(tmp, steps)
         locksteps = [(label, lockstep(steps, scenario, tmp, prio)) for label, prio in schedulings]
-        frees = [(label, *free_running(steps, scenario, tmp, prio)) for label, prio in schedulings]
+        frees = [(f"{label}, {'sleeping' if not spin else f'polling the last {spin * 1e3:g} ms'} before a tick",
+                  *free_running(steps, scenario, tmp, prio, spin))
+                 for (label, prio), spin in ((schedulings[0], 0.0), (schedulings[1], 0.0), (schedulings[1], TICK_SPIN))]
         combinations = (("bare ring + bare sink", set()),
                         ("real plant, bare estimator + controller", {"plant"}),
                         ("bare plant, real estimator + controller", {"estimator", "controller"}),

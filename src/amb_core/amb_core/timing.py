@@ -1,8 +1,9 @@
-"""Loop timing statistics of a free-running loop: period, period error (jitter), latency, and
-the share of samples whose command came on time. Kept over a bounded window so a long run
-costs constant memory; counts are over the whole run."""
+"""Timing of a free-running loop: waiting for a tick, and the loop's statistics (period, period
+error (jitter), latency, and the share of samples whose command came on time, kept over a
+bounded window so a long run costs constant memory; counts are over the whole run)."""
 from __future__ import annotations
 
+import time
 from collections import deque
 
 import numpy as np
@@ -16,6 +17,18 @@ def percentiles_us(values) -> dict[str, float]:
         return {"p50_us": float("nan"), "p99_us": float("nan"), "max_us": float("nan")}
     a = np.asarray(values, dtype=float) * 1e6
     return {"p50_us": float(np.percentile(a, 50)), "p99_us": float(np.percentile(a, 99)), "max_us": float(a.max())}
+
+
+def wait_until(deadline: float, poll: float = 0.0) -> None:
+    """Return at time.monotonic() >= deadline: sleep until `poll` seconds before it, then poll
+    the clock (each poll releases the GIL). A sleep alone can end late by the wake-up latency
+    of the machine, which on virtual CPUs reached 0.4-0.8 ms even under SCHED_FIFO
+    (bench/tick_wake.py); polling the last part costs that part of a core."""
+    delay = deadline - poll - time.monotonic()
+    if delay > 0:
+        time.sleep(delay)
+    while time.monotonic() < deadline:
+        time.sleep(0)
 
 
 class LoopTiming:

@@ -37,7 +37,7 @@ from amb_core.beam.closed_loop import make_sensors
 from amb_core.beam.linear import operating_command
 from amb_core.beam.plant import BeamPlant
 from amb_core.config import ConfigError
-from amb_core.timing import LoopTiming
+from amb_core.timing import LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
 from amb_ros.beam_messages import command_field, sensor_messages
 from amb_ros.graph_node import GraphNode
@@ -233,12 +233,11 @@ class PlantSimNode(GraphNode):
 
     def free_run(self) -> None:
         """Tick thread: absolute deadlines (no drift). It sleeps until `tick_spin` seconds before
-        the deadline and polls the clock for the rest: a sleep alone ended up to 0.4-0.8 ms late
-        on this machine's virtual CPUs even under SCHED_FIFO with 1 ns timer slack, polling the
-        last 0.4 ms cut the p99 lateness to a few us at about a third of a core (see
-        docs/performance.md). tick_spin = 0 sleeps only and costs nothing. Under SCHED_FIFO (`realtime_priority`) the tick thread
-        runs one priority above the graph's other real-time threads: it is the rig's clock, and
-        a tick must not wait for an estimator or controller thread that happens to hold a core."""
+        the deadline and polls the clock for the rest (amb_core.timing.wait_until; tick_spin = 0
+        sleeps only and costs nothing, see docs/performance.md for what each buys). Under
+        SCHED_FIFO (`realtime_priority`) the tick thread runs one priority above the graph's
+        other real-time threads: it is the rig's clock, and a tick must not wait for an
+        estimator or controller thread that happens to hold a core."""
         if self.scheduling.startswith("SCHED_FIFO"):
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(min(99, self.realtime_priority + 1)))
         period = 1.0 / self.rate_hz
@@ -247,11 +246,7 @@ class PlantSimNode(GraphNode):
         last_tick = time.monotonic()
         deadline = last_tick + period
         while self.exit_code is None:
-            delay = deadline - self.tick_spin - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            while time.monotonic() < deadline:   # the last tick_spin seconds: poll, releasing the GIL
-                time.sleep(0)
+            wait_until(deadline, self.tick_spin)
             now = time.monotonic()
             deadline += period
             with self.lock:

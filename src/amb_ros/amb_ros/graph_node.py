@@ -1,9 +1,11 @@
 """Base of the AMB HIL nodes: scenario parameter, topic names, counters on /diagnostics."""
 from __future__ import annotations
 
+import time
 from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.duration import Duration
 from rclpy.node import Node
 
 from amb_core.beam.design import design_beam
@@ -15,6 +17,7 @@ from .scheduling import make_process_realtime
 from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
 
 DIAGNOSTICS_PERIOD_S = 1.0
+ACK_TIMEOUT_S = 2.0
 
 
 class GraphNode(Node):
@@ -81,7 +84,18 @@ class GraphNode(Node):
             self.scheduling = f"SCHED_FIFO {self.realtime_priority}"
 
     def drain(self, executor) -> None:
-        """Called once after the main loop ends, before close()."""
+        """Called once after the main loop ends, before close(): wait until every reliable
+        subscriber has acknowledged what this node published. The history of a topic lives in
+        its publisher, so a recorder that lags (it runs at a lower priority) would lose the end
+        of the run if the process went away first. A subscriber that died never acknowledges:
+        give up after ACK_TIMEOUT_S in all."""
+        deadline = time.monotonic() + ACK_TIMEOUT_S
+        for pub in self.publishers:
+            left = deadline - time.monotonic()
+            if left <= 0 or not pub.wait_for_all_acked(Duration(seconds=left)):
+                self.get_logger().warning(f"{pub.topic_name}: not acknowledged by every subscriber within "
+                                          f"{ACK_TIMEOUT_S:g} s; a recording may miss its last messages")
+                return
 
     def close(self) -> None:
         """Called once when the process ends."""
