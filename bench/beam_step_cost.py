@@ -1,7 +1,9 @@
 """Cost of one sample of each part of the offline beam loop, and the loop's real-time factor.
 
 Prints medians over repeated batches (microseconds per call) for the plant of every amplifier
-mode, every estimator of every configuration, the LQ controller, and a whole closed-loop run
+mode, every estimator of every configuration (and its correction half alone: the estimator node
+predicts while the plant integrates, so only the correction lies on the graph's critical path),
+the LQ controller, and a whole closed-loop run
 (simulated seconds per wall-clock second; 1.0 = real time). Baseline for scale, measured in
 the same run: one bare 4x4 numpy matrix-vector product per step.
 
@@ -62,6 +64,7 @@ def main() -> int:
         for name in ESTIMATORS:
             est = BeamEstimator(name, d, amp, y)
             rows.append((f"estimator {name}, {setup}", per_call_us(lambda: est.step(y, u))))
+            rows.append(("  its correction alone (the graph's critical path)", per_call_us(lambda: est.correct(y))))
         ctrl = make_controller(d, dataclasses.replace(load_beam_scenario(ROOT / "config" / "scenarios" / "beam_voltage.yaml"),
                                                       amplifier=amp))
         x = d.model.x_op
