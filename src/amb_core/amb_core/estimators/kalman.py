@@ -27,14 +27,10 @@ class Estimate:
     nis: float                        # e^T S^-1 e (0 without S)
 
 
-class ExtendedKalmanFilter:
-    def __init__(self, propagate, observe, Qd: np.ndarray, Rd: np.ndarray, x0, P0):
-        self.propagate, self.observe = propagate, observe
-        self.Qd, self.Rd = np.asarray(Qd, float), np.asarray(Rd, float)
-        self.x = np.array(x0, dtype=float)
-        self.P = np.array(P0, dtype=float)
-        self._eye = np.eye(self.x.size)
-        self._first = True
+class _PredictCorrect:
+    """One sample of a filter in two halves, `predict(u_prev)` and `correct(y)`; a node may run
+    them at different times, `step` runs them back to back."""
+    _first = True
 
     def step(self, y, u_prev) -> Estimate:
         """Predict with the command of the previous sample (eqs. (17)-(18)), then correct with
@@ -44,6 +40,15 @@ class ExtendedKalmanFilter:
         else:
             self.predict(u_prev)
         return self.correct(y)
+
+
+class ExtendedKalmanFilter(_PredictCorrect):
+    def __init__(self, propagate, observe, Qd: np.ndarray, Rd: np.ndarray, x0, P0):
+        self.propagate, self.observe = propagate, observe
+        self.Qd, self.Rd = np.asarray(Qd, float), np.asarray(Rd, float)
+        self.x = np.array(x0, dtype=float)
+        self.P = np.array(P0, dtype=float)
+        self._eye = np.eye(self.x.size)
 
     def predict(self, u_prev) -> None:
         """x[k|k-1], P[k|k-1] from x[k-1|k-1] and the command held over the sample, eqs. (17)-(18).
@@ -71,7 +76,7 @@ class ExtendedKalmanFilter:
         return Estimate(self.x.copy(), self.P.copy(), e, nis)
 
 
-class SteadyStateKalmanFilter:
+class SteadyStateKalmanFilter(_PredictCorrect):
     """x[k|k] = x[k|k-1] + M (y[k] - C x[k|k-1]),  x[k+1|k] = Ad x[k|k] + Bd u[k],
     all in deviations from (x_op, u_op, y_op)."""
 
@@ -79,14 +84,6 @@ class SteadyStateKalmanFilter:
         self.Ad, self.Bd, self.C, self.M = (np.asarray(a, float) for a in (Ad, Bd, C, M))
         self.x_op, self.u_op, self.y_op = (np.asarray(a, float) for a in (x_op, u_op, y_op))
         self.dx = np.asarray(x0, float) - self.x_op
-        self._first = True
-
-    def step(self, y, u_prev) -> Estimate:
-        if self._first:
-            self._first = False
-        else:
-            self.predict(u_prev)
-        return self.correct(y)
 
     def predict(self, u_prev) -> None:
         self._first = False
