@@ -8,7 +8,7 @@ import numpy as np
 import yaml
 
 from amb_core.beam.closed_loop import run_beam
-from amb_core.beam.design import design_beam, load_setup, output_scales, state_scales
+from amb_core.beam.design import design_beam, estimator_noise, load_setup
 from amb_core.beam.linear import design_model
 from amb_core.beam.metrics import beam_metrics
 from amb_core.design import kalman_estimator
@@ -74,8 +74,7 @@ FACTORS = np.round(np.arange(3.0, 5.0001, 0.01), 2)
 def estimator_error(rig, configuration: str, process_std, measurement_std) -> float:
     """Largest relative error (real or imaginary part) of the estimator eigenvalues against Table 2."""
     m = design_model(rig, configuration, rig.circuit(saturating=False))
-    Q = np.diag((np.array(process_std) * state_scales(rig, configuration)) ** 2)
-    R = np.diag((np.array(measurement_std) * output_scales(rig, configuration)) ** 2)
+    Q, R = estimator_noise(rig, configuration, process_std, measurement_std)
     _, poles = kalman_estimator(m.A, m.C, Q, R)
     rows = eigen_rows(poles, published()["table2"][configuration]["estimator"])
     return max(max(e_re, e_im) for _, _, e_re, e_im in rows)

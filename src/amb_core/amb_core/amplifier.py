@@ -19,7 +19,8 @@ def limited_voltage(u_ref: float, u_dc: float) -> float:
     """eq. (11): u = u_r inside +-u_dc, else sign(u_r) 0.99 u_dc + 0.01 u_r."""
     if -u_dc < u_ref < u_dc:
         return u_ref
-    return (0.99 * u_dc if u_ref > 0.0 else -0.99 * u_dc) + SATURATED_SLOPE * u_ref
+    knee = (1.0 - SATURATED_SLOPE) * u_dc    # continuous at |u_r| = u_dc
+    return (knee if u_ref > 0.0 else -knee) + SATURATED_SLOPE * u_ref
 
 
 def limited_voltage_slope(u_ref: float, u_dc: float) -> float:

@@ -11,7 +11,7 @@ class LQStateFeedback:
 
     (x_ref, u_ref) is the equilibrium of the design model that holds the reference output
     (first model output, the angle or displacement); `command_offset` converts the design
-    model's input into the amplifier command (see beam.estimation.design_input).
+    model's input into the amplifier command (beam.linear.command_offset).
     """
 
     def __init__(self, K, A, B, C, x_op, u_op, command_offset=None):

@@ -38,11 +38,16 @@ def zoh(A, B, dt: float) -> tuple[np.ndarray, np.ndarray]:
     return E[:n, :n], E[:n, n:]
 
 
+def sampled_noise(Q, R, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete covariances of continuous noise intensities Q, R sampled at dt: (Q dt, R / dt)."""
+    return Q * dt, R / dt
+
+
 def discrete_kalman_gain(Ad, C, Q, R, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Steady-state gain M of the filter form x[k|k] = x[k|k-1] + M (y[k] - C x[k|k-1]) for
-    continuous noise intensities Q, R sampled at dt (Q_d = Q dt, R_d = R / dt).
+    continuous noise intensities Q, R sampled at dt (`sampled_noise`).
     Returns (M, P_prior)."""
-    Qd, Rd = Q * dt, R / dt
+    Qd, Rd = sampled_noise(Q, R, dt)
     _, P, _ = control.dlqe(Ad, np.eye(Ad.shape[0]), C, Qd, Rd)
     P = np.asarray(P)
     S = C @ P @ C.T + Rd

@@ -28,10 +28,6 @@ def force_from_flux(phi: float, pole_area: float) -> float:
     return phi * phi / (MU0 * pole_area)
 
 
-def dforce_dflux(phi: float, pole_area: float) -> float:
-    return 2.0 * phi / (MU0 * pole_area)
-
-
 class SaturatingCircuit:
     """Iron path with the BH curve of eq. (2), air gap in series, eq. (1)."""
 
@@ -40,16 +36,17 @@ class SaturatingCircuit:
     def __init__(self, magnet: Electromagnet, bh: BHCurve):
         self.magnet, self.bh = magnet, bh
 
+    def _mmf(self, h: float, b: float, gap: float) -> float:
+        """eq. (1): N i = H l_Fe + B 2 l / mu0 (iron path and both air gaps), for H, B >= 0."""
+        return h * self.magnet.iron_length + b * 2.0 * gap / MU0
+
     def _segment_for_mmf(self, mmf_abs: float, gap: float):
         """Segment k whose eq. (3) solution lies in it: the total mmf of eq. (1) grows
         monotonically with B, so compare against the mmf at each segment's start."""
-        m = self.magnet
         segs = self.bh.segments
         k = 0
         for j in range(1, len(segs)):
-            s = segs[j]
-            mmf_start = s.h_start * m.iron_length + s.b_start * 2.0 * gap / MU0
-            if mmf_abs >= mmf_start:
+            if mmf_abs >= self._mmf(segs[j].h_start, segs[j].b_start, gap):
                 k = j
             else:
                 break
@@ -57,11 +54,7 @@ class SaturatingCircuit:
 
     def flux_density(self, current: float, gap: float) -> float:
         """eq. (3): B from coil current and air gap."""
-        m = self.magnet
-        mmf = m.turns * current
-        sign = -1.0 if mmf < 0.0 else 1.0
-        s = self._segment_for_mmf(abs(mmf), gap)
-        return sign * MU0 * (m.iron_length * s.a + s.b * abs(mmf)) / (m.iron_length * MU0 + 2.0 * gap * s.b)
+        return self.flux_density_partials(current, gap)[0]
 
     def flux_density_partials(self, current: float, gap: float) -> tuple[float, float, float]:
         """(B, dB/di, dB/dl) of eq. (3) on the segment the operating point lies in."""
@@ -73,27 +66,30 @@ class SaturatingCircuit:
         b = sign * MU0 * (m.iron_length * s.a + s.b * abs(mmf)) / den
         return b, MU0 * s.b * m.turns / den, -2.0 * s.b * b / den
 
-    def current(self, phi: float, gap: float) -> float:
-        """eq. (13): coil current from flux and air gap."""
+    def _current(self, phi: float, gap: float, s) -> float:
+        """eq. (13) on segment s: eq. (1) with H from the inverse of eq. (2)."""
         m = self.magnet
         sign = -1.0 if phi < 0.0 else 1.0
         b_abs = abs(phi) / m.pole_area
-        s = self.bh.segment_for_b(b_abs)
-        h_abs = (b_abs - s.a) / s.b
-        return sign * (h_abs * m.iron_length + b_abs * 2.0 * gap / MU0) / m.turns
+        return sign * self._mmf((b_abs - s.a) / s.b, b_abs, gap) / m.turns
+
+    def current(self, phi: float, gap: float) -> float:
+        """eq. (13): coil current from flux and air gap."""
+        return self._current(phi, gap, self.bh.segment_for_b(abs(phi) / self.magnet.pole_area))
 
     def current_partials(self, phi: float, gap: float) -> tuple[float, float, float]:
         """(i, di/dPhi, di/dl) of eq. (13)."""
         m = self.magnet
         s = self.bh.segment_for_b(abs(phi) / m.pole_area)
-        i = self.current(phi, gap)
+        i = self._current(phi, gap, s)
         di_dphi = (2.0 * gap / (MU0 * m.pole_area) + m.iron_length / (s.b * m.pole_area)) / m.turns
         di_dl = 2.0 * phi / (MU0 * m.pole_area * m.turns)
         return i, di_dphi, di_dl
 
 
 class IdealIronCircuit:
-    """Infinite iron permeability: B = mu0 N i / (2 l), the classical model of eq. (5)."""
+    """Infinite iron permeability: B = mu0 N i / (2 l), eq. (3) with l_Fe/mu_Fe -> 0, the
+    classical model behind eq. (5)."""
 
     saturating = False
 
@@ -108,13 +104,14 @@ class IdealIronCircuit:
         return b, MU0 * self.magnet.turns / (2.0 * gap), -b / gap
 
     def current(self, phi: float, gap: float) -> float:
+        """eq. (13) with ideal iron."""
         m = self.magnet
         return phi * 2.0 * gap / (MU0 * m.pole_area * m.turns)
 
     def current_partials(self, phi: float, gap: float) -> tuple[float, float, float]:
         m = self.magnet
         k = 2.0 / (MU0 * m.pole_area * m.turns)
-        return phi * gap * k, gap * k, phi * k
+        return self.current(phi, gap), gap * k, phi * k
 
 
 def inductance(circuit, current: float, gap: float) -> float:

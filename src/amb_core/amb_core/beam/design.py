@@ -106,13 +106,25 @@ class BeamDesign:
         return self.setup.sample_time
 
 
+def estimator_noise(rig: BeamRig, configuration: str, process_std, measurement_std) -> tuple[np.ndarray, np.ndarray]:
+    """Noise intensities (Q, R) of the estimator design, eq. (24): diagonal, each standard
+    deviation given as a multiple of its state's or output's scale (theta_0, theta_dot_0, i_max)."""
+    Q = np.diag((np.array(process_std) * state_scales(rig, configuration)) ** 2)
+    R = np.diag(measurement_std_si(rig, configuration, measurement_std) ** 2)
+    return Q, R
+
+
+def measurement_std_si(rig: BeamRig, configuration: str, measurement_std) -> np.ndarray:
+    """Measurement noise standard deviations of eq. (24) in SI units (rad, A)."""
+    return np.array(measurement_std) * output_scales(rig, configuration)
+
+
 def design_beam(rig: BeamRig, setup: BeamSetup) -> BeamDesign:
     c = setup.configuration
     model = design_model(rig, c, rig.circuit(saturating=False))
     Qr = lin.bryson(np.array(setup.regulator_state_max) * state_scales(rig, c))
     Rr = lin.bryson([setup.regulator_input_max * input_scale(rig, c)] * 2)
-    Q = np.diag((np.array(setup.estimator_process_std) * state_scales(rig, c)) ** 2)
-    R = np.diag((np.array(setup.estimator_measurement_std) * output_scales(rig, c)) ** 2)
+    Q, R = estimator_noise(rig, c, setup.estimator_process_std, setup.estimator_measurement_std)
     K, reg_poles = lin.lq_regulator(model.A, model.B, Qr, Rr)
     L, est_poles = lin.kalman_estimator(model.A, model.C, Q, R)
     Ad, Bd = lin.zoh(model.A, model.B, setup.sample_time)
@@ -143,8 +155,9 @@ def full_plant(rig: BeamRig, configuration: str, saturating: bool, amplifier: Am
 def closed_loop_checks(d: BeamDesign) -> list[ClosedLoopCheck]:
     c, m = d.setup.configuration, d.model
     checks = []
+    ideal_iron = full_plant(d.rig, c, False)
     for saturating, label in ((False, "ideal iron"), (True, "saturating iron at bias")):
-        Ap, Bp, Cp, S = full_plant(d.rig, c, saturating)
+        Ap, Bp, Cp, S = full_plant(d.rig, c, True) if saturating else ideal_iron
         amp = amplifier_of(c).value
         if not saturating:
             checks.append(ClosedLoopCheck(f"full plant ({label}, {amp} amplifier), state feedback",
@@ -152,7 +165,7 @@ def closed_loop_checks(d: BeamDesign) -> list[ClosedLoopCheck]:
         loop = lin.output_feedback_loop(Ap, Bp, Cp, m.A, m.B, m.C, d.K, d.L)
         checks.append(ClosedLoopCheck(f"full plant ({label}, {amp} amplifier), with estimator",
                                       lin.sorted_eigenvalues(np.linalg.eigvals(loop))))
-    Ap, Bp, Cp, _ = full_plant(d.rig, c, False)
+    Ap, Bp, Cp, _ = ideal_iron
     Apd, Bpd = lin.zoh(Ap, Bp, d.sample_time)
     z = np.linalg.eigvals(lin.sampled_output_feedback_loop(Apd, Bpd, Cp, d.Ad, d.Bd, m.C, d.K, d.M))
     checks.append(ClosedLoopCheck(f"full plant (ideal iron) sampled at Ts = {d.sample_time * 1e6:g} us, "

@@ -8,24 +8,20 @@ covariance in those coordinates. The EKFs of current4/voltage run on flux states
 
 Discretisation of the EKF process, eq. (17): explicit Euler x+ = x + Ts f(x, u), so its exact
 Jacobian is F = I + Ts df/dx (first-order series expansion). Noise intensities of the design
-are sampled as Q_d = Q Ts, R_d = R / Ts, the same as for the steady-state filter.
+are sampled as for the steady-state filter (amb_core.design.sampled_noise).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..amplifier import AmplifierMode
+from ..design import sampled_noise
 from ..estimators import Estimate, ExtendedKalmanFilter, SteadyStateKalmanFilter
 from .design import BeamDesign
-from .linear import amplifier_of, command_offset, flux_to_current_coordinates
+from .linear import amplifier_of, command_offset, flux_to_current_coordinates, flux_to_current_transform
 from .models import AngleStateModel, FluxStateModel
 
 ESTIMATORS = ("steady_state", "ekf_saturation", "ekf_classical")
-
-
-def design_input(design: BeamDesign, command: np.ndarray, amplifier: AmplifierMode) -> np.ndarray:
-    """Command sent to the amplifier -> input of the design model."""
-    return np.asarray(command, float) - command_offset(design.rig, design.model, amplifier)
 
 
 class BeamEstimator:
@@ -39,9 +35,10 @@ class BeamEstimator:
         x0 = m.x_op.copy()
         x0[0] = float(first_measurement[0])
         self._to_design = None
+        # command sent to the amplifier -> input of the design model (the flux-state EKFs take the command itself)
+        self._command_offset = command_offset(design.rig, m, amplifier)
         if name == "steady_state":
             self.filter = SteadyStateKalmanFilter(design.Ad, design.Bd, m.C, design.M, m.x_op, m.u_op, m.y_op, x0)
-            self._input = lambda u: design_input(design, u, amplifier)
             return
         if name not in ESTIMATORS:
             raise ValueError(f"unknown estimator {name!r}")
@@ -49,7 +46,6 @@ class BeamEstimator:
         if design.setup.configuration == "current2":
             model = AngleStateModel(design.rig, circuit)
             Q, P0 = design.Q, design.P_prior
-            self._input = lambda u: design_input(design, u, amplifier)
         else:
             model = FluxStateModel(design.rig, circuit, amplifier_of(design.setup.configuration))
             x_flux_op = np.array(model.equilibrium(0.0, (design.rig.bias_current,) * 2))
@@ -57,17 +53,17 @@ class BeamEstimator:
             Q, P0 = T_inv @ design.Q @ T_inv.T, T_inv @ design.P_prior @ T_inv.T
             x0 = np.array(model.equilibrium(x0[0], (design.rig.bias_current,) * 2))
             self._to_design = model
-            self._input = lambda u: np.asarray(u, float)
+            self._command_offset = np.zeros(2)
         eye = np.eye(len(model.state_names))
 
         def propagate(x, u):
             A, _ = model.jacobians(x, u)
             return x + dt * np.asarray(model.derivative(x, u)), eye + dt * A
 
-        def observe(x):
-            return model.output(x), model.output_jacobian(x)
+        self.filter = ExtendedKalmanFilter(propagate, model.output_with_jacobian, *sampled_noise(Q, design.R, dt), x0, P0)
 
-        self.filter = ExtendedKalmanFilter(propagate, observe, Q * dt, design.R / dt, x0, P0)
+    def _input(self, command) -> np.ndarray:
+        return np.asarray(command, float) - self._command_offset
 
     def step(self, measurement, previous_command) -> Estimate:
         """Estimate of sample k from its measurement and the command of sample k-1 (the first
@@ -86,9 +82,7 @@ class BeamEstimator:
         if self._to_design is None:
             return est
         # flux states -> (theta, theta_dot, i1, i2): y rows of the model are (theta, i1, i2)
-        model = self._to_design
         x = est.state
-        T = np.eye(4)
-        T[2:, :] = model.output_jacobian(x)[1:, :]
-        i1, i2 = model.currents(x)
-        return Estimate(np.array([x[0], x[1], i1, i2]), T @ est.covariance @ T.T, est.innovation, est.nis)
+        y, C = self._to_design.output_with_jacobian(x)
+        T = flux_to_current_transform(C)
+        return Estimate(np.array([x[0], x[1], y[1], y[2]]), T @ est.covariance @ T.T, est.innovation, est.nis)

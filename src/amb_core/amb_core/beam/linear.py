@@ -65,7 +65,7 @@ def command_offset(rig: BeamRig, model: LinearModel, amplifier: AmplifierMode) -
 
 
 def flux_state_linearization(rig: BeamRig, circuit, amplifier: AmplifierMode):
-    """(A, B, x_op, u_op) of the flux-state model at the operating point."""
+    """(model, A, B, x_op, u_op) of the flux-state model at the operating point."""
     model = FluxStateModel(rig, circuit, amplifier)
     x_op = np.array(model.equilibrium(0.0, (rig.bias_current, rig.bias_current)))
     u_op = operating_command(rig, amplifier)
@@ -75,8 +75,14 @@ def flux_state_linearization(rig: BeamRig, circuit, amplifier: AmplifierMode):
 
 def flux_to_current_coordinates(model: FluxStateModel, x_op) -> np.ndarray:
     """T with (dtheta, dtheta_dot, di1, di2) = T (dtheta, dtheta_dot, dPhi1, dPhi2) at x_op."""
+    return flux_to_current_transform(model.output_jacobian(x_op))
+
+
+def flux_to_current_transform(output_jacobian) -> np.ndarray:
+    """The T of `flux_to_current_coordinates` from the flux-state model's output Jacobian
+    dy/dx (rows theta, i1, i2) at the point."""
     T = np.eye(4)
-    T[2:, :] = model.output_jacobian(x_op)[1:, :]
+    T[2:, :] = output_jacobian[1:, :]
     return T
 
 

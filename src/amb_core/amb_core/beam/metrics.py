@@ -5,6 +5,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..amplifier import SATURATED_SLOPE
 from ..bh_curve import MU0
 from .closed_loop import BeamRun
 
@@ -42,6 +43,11 @@ def _settling_time(t, y, final, band) -> float:
     return float(t[outside[-1] + 1] - t[0])
 
 
+def _tail(a: np.ndarray) -> np.ndarray:
+    """The last FINAL_WINDOW share of a series (at least one sample)."""
+    return a[-max(1, int(FINAL_WINDOW * len(a))):]
+
+
 def beam_metrics(run: BeamRun) -> BeamMetrics:
     sc, t = run.scenario, run.time
     theta = run.true_state[:, 0]
@@ -49,7 +55,7 @@ def beam_metrics(run: BeamRun) -> BeamMetrics:
     step_time = sc.reference_steps[0].time if sc.reference_steps else sc.duration
     completed = not run.failure and len(t) == sc.steps + 1
     lift = t < step_time
-    lift_final = float(np.mean(theta[lift][-max(1, int(FINAL_WINDOW * lift.sum())):])) if lift.any() else np.nan
+    lift_final = float(np.mean(_tail(theta[lift]))) if lift.any() else np.nan
     liftup_settling = _settling_time(t[lift], theta[lift], lift_final, SETTLING_BAND * abs(sc.initial_angle))
 
     overshoot = settling = final_error = float("nan")
@@ -58,7 +64,7 @@ def beam_metrics(run: BeamRun) -> BeamMetrics:
         end = sc.reference_steps[1].time if len(sc.reference_steps) > 1 else sc.duration
         w = (t >= first.time) & (t < end)
         size = first.angle - lift_final
-        final = float(np.mean(theta[w][-max(1, int(FINAL_WINDOW * w.sum())):]))
+        final = float(np.mean(_tail(theta[w])))
         excursion = (theta[w] - final) * np.sign(size)
         overshoot = float(max(0.0, excursion.max()) / abs(size) * 100.0)
         settling = _settling_time(t[w], theta[w], final, SETTLING_BAND * abs(size))
@@ -66,10 +72,10 @@ def beam_metrics(run: BeamRun) -> BeamMetrics:
 
     deep = [s.b_start for s in sc.rig.bh.segments if s.b < DEEP_SATURATION_MU_R * MU0]
     saturated = np.any(np.abs(run.flux_density) >= (deep[0] if deep else np.inf), axis=1)
-    limited = np.any(np.abs(run.voltage) >= 0.99 * sc.rig.dc_link_voltage, axis=1)
+    limited = np.any(np.abs(run.voltage) >= (1.0 - SATURATED_SLOPE) * sc.rig.dc_link_voltage, axis=1)
     err = run.estimate - run.true_design_state
-    on_stop = np.abs(theta[-max(1, len(theta) // 10):]) >= sc.rig.touchdown_angle * (1 - 1e-9)
-    stable = completed and not on_stop.any() and bool(np.all(np.abs(theta[-len(theta) // 10:] - run.reference[-1])
+    on_stop = np.abs(_tail(theta)) >= sc.rig.touchdown_angle * (1 - 1e-9)
+    stable = completed and not on_stop.any() and bool(np.all(np.abs(_tail(theta) - run.reference[-1])
                                                              < 0.25 * sc.rig.touchdown_angle))
     return BeamMetrics(
         estimator=run.estimator, completed=completed, stable=stable,

@@ -22,6 +22,13 @@ FLUX_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]"
 ANGLE_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]")
 
 
+def pole_fluxes(rig: BeamRig, circuit, theta: float, currents) -> tuple[float, float]:
+    """(Phi1, Phi2) = S B(i_k, l_k) of both electromagnets at angle theta, eq. (3)."""
+    l1, l2 = rig.gaps(theta)
+    s = rig.magnet.pole_area
+    return s * circuit.flux_density(currents[0], l1), s * circuit.flux_density(currents[1], l2)
+
+
 class FluxStateModel:
     """x = (theta, theta_dot, Phi1, Phi2); u = coil current references [A] (current amplifier)
     or coil voltages [V] (voltage amplifier); y = (theta, i1, i2).
@@ -58,16 +65,22 @@ class FluxStateModel:
         return self.circuit.current(x[2], l1), self.circuit.current(x[3], l2)
 
     def derivative(self, x, u) -> list[float]:
+        return self.derivative_with_coils(x, u)[0]
+
+    def derivative_with_coils(self, x, u) -> tuple[list[float], tuple[float, float], tuple[float, float]]:
+        """(dx/dt, coil currents, coil voltages) at (x, u): the plant records the currents and
+        voltages of the state it integrates from without evaluating the circuit again."""
         theta, theta_dot, phi1, phi2 = x
         l1, l2 = self.rig.gaps(theta)
         i1 = self.circuit.current(phi1, l1)
         i2 = self.circuit.current(phi2, l2)
         v1 = self.coil_voltage(u[0], i1)
         v2 = self.coil_voltage(u[1], i2)
-        return [theta_dot,
-                self._torque_per_flux2 * (phi2 * phi2 - phi1 * phi1),
-                (v1 - self._res * i1) * self._inv_turns,
-                (v2 - self._res * i2) * self._inv_turns]
+        return ([theta_dot,
+                 self._torque_per_flux2 * (phi2 * phi2 - phi1 * phi1),
+                 (v1 - self._res * i1) * self._inv_turns,
+                 (v2 - self._res * i2) * self._inv_turns],
+                (i1, i2), (v1, v2))
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         """(df/dx, df/du) at (x, u), analytic."""
@@ -95,24 +108,25 @@ class FluxStateModel:
         return A, B
 
     def output(self, x) -> np.ndarray:
-        i1, i2 = self.currents(x)
-        return np.array([x[0], i1, i2])
+        return self.output_with_jacobian(x)[0]
 
     def output_jacobian(self, x) -> np.ndarray:
+        return self.output_with_jacobian(x)[1]
+
+    def output_with_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(y, dy/dx) at x from one evaluation of eq. (13) per coil (the EKF needs both)."""
         r = self.rig.arm_length
         l1, l2 = self.rig.gaps(x[0])
-        _, d1_dphi, d1_dl = self.circuit.current_partials(x[2], l1)
-        _, d2_dphi, d2_dl = self.circuit.current_partials(x[3], l2)
-        return np.array([[1.0, 0.0, 0.0, 0.0],
-                         [d1_dl * r, 0.0, d1_dphi, 0.0],
-                         [-d2_dl * r, 0.0, 0.0, d2_dphi]])
+        i1, d1_dphi, d1_dl = self.circuit.current_partials(x[2], l1)
+        i2, d2_dphi, d2_dl = self.circuit.current_partials(x[3], l2)
+        return (np.array([x[0], i1, i2]),
+                np.array([[1.0, 0.0, 0.0, 0.0],
+                          [d1_dl * r, 0.0, d1_dphi, 0.0],
+                          [-d2_dl * r, 0.0, 0.0, d2_dphi]]))
 
     def equilibrium(self, theta: float, currents: tuple[float, float]) -> list[float]:
         """State at rest at angle theta with the given coil currents (eq. (3))."""
-        l1, l2 = self.rig.gaps(theta)
-        s = self.rig.magnet.pole_area
-        return [theta, 0.0, s * self.circuit.flux_density(currents[0], l1),
-                s * self.circuit.flux_density(currents[1], l2)]
+        return [theta, 0.0, *pole_fluxes(self.rig, self.circuit, theta, currents)]
 
 
 class AngleStateModel:
@@ -135,10 +149,7 @@ class AngleStateModel:
                 limited_current_reference(u[1], self._i_lo, self._i_hi))
 
     def fluxes(self, theta: float, u) -> tuple[float, float]:
-        l1, l2 = self.rig.gaps(theta)
-        i1, i2 = self.realised_currents(u)
-        s = self.rig.magnet.pole_area
-        return s * self.circuit.flux_density(i1, l1), s * self.circuit.flux_density(i2, l2)
+        return pole_fluxes(self.rig, self.circuit, theta, self.realised_currents(u))
 
     def derivative(self, x, u) -> list[float]:
         l1, l2 = self.rig.gaps(x[0])
@@ -166,3 +177,6 @@ class AngleStateModel:
 
     def output_jacobian(self, x) -> np.ndarray:
         return np.array([[1.0, 0.0]])
+
+    def output_with_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
+        return self.output(x), self.output_jacobian(x)

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..amplifier import AmplifierMode
-from .models import FLUX_STATE_NAMES, AngleStateModel, FluxStateModel
+from .models import FLUX_STATE_NAMES, AngleStateModel, FluxStateModel, pole_fluxes
 from .rig import BeamRig
 
 
@@ -22,8 +22,8 @@ class BeamSample:
     voltages: tuple[float, float]       # mean coil voltage over the previous sample [V]
 
 
-def _rk4(f, x, u, h):
-    k1 = f(x, u)
+def _rk4(f, x, u, h, k1):
+    """One classical RK4 step of dx/dt = f(x, u); k1 = f(x, u) is given by the caller."""
     x2 = [a + 0.5 * h * b for a, b in zip(x, k1)]
     k2 = f(x2, u)
     x3 = [a + 0.5 * h * b for a, b in zip(x, k2)]
@@ -36,13 +36,12 @@ def _rk4(f, x, u, h):
 class BeamPlant:
     state_names = FLUX_STATE_NAMES
 
-    def __init__(self, rig: BeamRig, amplifier: AmplifierMode, sample_time: float, substeps: int,
-                 saturating: bool = True):
+    def __init__(self, rig: BeamRig, amplifier: AmplifierMode, sample_time: float, substeps: int):
         if substeps < 1:
             raise ValueError("substeps must be >= 1")
         self.rig, self.amplifier = rig, amplifier
         self.sample_time, self.substeps = sample_time, substeps
-        self.circuit = rig.circuit(saturating)
+        self.circuit = rig.circuit(saturating=True)
         if amplifier is AmplifierMode.IDEAL_CURRENT:
             self._angle_model = AngleStateModel(rig, self.circuit)
             self._flux_model = None
@@ -55,9 +54,7 @@ class BeamPlant:
     def reset(self, theta: float, theta_dot: float = 0.0) -> None:
         """At angle theta with both coils carrying the bias current i0 (the amplifiers already on)."""
         i0 = self.rig.bias_current
-        s = self.rig.magnet.pole_area
-        l1, l2 = self.rig.gaps(theta)
-        self.state = [theta, theta_dot, s * self.circuit.flux_density(i0, l1), s * self.circuit.flux_density(i0, l2)]
+        self.state = [theta, theta_dot, *pole_fluxes(self.rig, self.circuit, theta, (i0, i0))]
         self._currents = (i0, i0)
         r = self.rig.coil_resistance
         self._voltages = (r * i0, r * i0)
@@ -90,10 +87,10 @@ class BeamPlant:
         model = self._flux_model
         v_sum = [0.0, 0.0]
         for _ in range(self.substeps):
-            i1, i2 = model.currents(x)
-            v_sum[0] += model.coil_voltage(u[0], i1)
-            v_sum[1] += model.coil_voltage(u[1], i2)
-            x = self._stop(_rk4(model.derivative, x, u, h))
+            k1, _, (v1, v2) = model.derivative_with_coils(x, u)
+            v_sum[0] += v1
+            v_sum[1] += v2
+            x = self._stop(_rk4(model.derivative, x, u, h, k1))
         self.state = x
         self._voltages = (v_sum[0] / self.substeps, v_sum[1] / self.substeps)
         self._currents = model.currents(x)
@@ -103,13 +100,13 @@ class BeamPlant:
         phi_start = self.state[2:]
         x = self.state[:2]
         for _ in range(self.substeps):
-            x = self._stop(_rk4(model.derivative, x, u, h))
+            x = self._stop(_rk4(model.derivative, x, u, h, model.derivative(x, u)))
         phi1, phi2 = model.fluxes(x[0], u)
         n, r = self.rig.magnet.turns, self.rig.coil_resistance
         i1, i2 = model.realised_currents(u)
         self._voltages = (n * (phi1 - phi_start[0]) / self.sample_time + r * i1,
                           n * (phi2 - phi_start[1]) / self.sample_time + r * i2)
-        self._currents = model.realised_currents(u)
+        self._currents = (i1, i2)
         self.state = [x[0], x[1], phi1, phi2]
 
     def sample(self) -> BeamSample:

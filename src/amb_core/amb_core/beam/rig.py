@@ -60,7 +60,7 @@ class BeamRig:
 
 def load_beam_rig(path: str | Path) -> BeamRig:
     top = load_yaml(path)
-    kind = top.text("kind", choices={"balancing_beam"})
+    top.text("kind", choices={"balancing_beam"})
     beam, mag, amp = top.section("beam"), top.section("magnet"), top.section("amplifier")
     rig = BeamRig(
         name=top.text("name"),
@@ -82,7 +82,6 @@ def load_beam_rig(path: str | Path) -> BeamRig:
         unipolar=amp.boolean("unipolar"),
         source=str(path),
     )
-    del kind
     if rig.touchdown_restitution > 1.0:
         raise ConfigError(path, "beam.touchdown_restitution", f"must be in [0, 1], got {rig.touchdown_restitution:g}")
     if rig.arm_length * rig.touchdown_angle >= rig.nominal_gap:

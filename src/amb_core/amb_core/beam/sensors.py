@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import BeamDesign, output_scales
+from .design import BeamDesign, measurement_std_si
 from .plant import BeamSample
 
 
@@ -30,7 +30,7 @@ class BeamReading:
 def sensor_noise_std(design: BeamDesign) -> tuple[float, float]:
     """(angle, current) noise std: the design's R; a design that does not measure the currents
     (current2) leaves them noise-free."""
-    std = np.array(design.setup.estimator_measurement_std) * output_scales(design.rig, design.setup.configuration)
+    std = measurement_std_si(design.rig, design.setup.configuration, design.setup.estimator_measurement_std)
     return float(std[0]), float(std[1]) if std.size > 1 else 0.0
 
 

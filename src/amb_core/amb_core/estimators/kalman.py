@@ -35,11 +35,9 @@ class _PredictCorrect:
     def step(self, y, u_prev) -> Estimate:
         """Predict with the command of the previous sample (eqs. (17)-(18)), then correct with
         the measurement of this sample (eqs. (19)-(21)). The first call only corrects."""
-        if self._first:
-            self._first = False
-        else:
+        if not self._first:
             self.predict(u_prev)
-        return self.correct(y)
+        return self.correct(y)         # clears _first
 
 
 class ExtendedKalmanFilter(_PredictCorrect):
@@ -67,12 +65,14 @@ class ExtendedKalmanFilter(_PredictCorrect):
         PCt = self.P @ C.T
         S = C @ PCt + self.Rd
         np.linalg.cholesky(S)                                     # LinAlgError unless S > 0
-        K = np.linalg.solve(S, PCt.T).T                           # P C^T S^-1 (S symmetric), eq. (20)
+        # one factorisation of S for both the gain and the NIS: S^-1 [C P | e]
+        solved = np.linalg.solve(S, np.column_stack([PCt.T, e]))
+        K = solved[:, :-1].T                                      # P C^T S^-1 (S symmetric), eq. (20)
         self.x = self.x + K @ e
         I_KC = self._eye - K @ C
         P = I_KC @ self.P @ I_KC.T + K @ self.Rd @ K.T            # Joseph form of eq. (21)
         self.P = 0.5 * (P + P.T)
-        nis = float(e @ np.linalg.solve(S, e))
+        nis = float(e @ solved[:, -1])
         return Estimate(self.x.copy(), self.P.copy(), e, nis)
 
 
