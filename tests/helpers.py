@@ -37,3 +37,16 @@ def short_scenario(tmp_path, name: str, duration: float, step_time: float, **cha
     out = tmp_path / f"{name}_short.yaml"
     out.write_text(yaml.safe_dump(doc))
     return out
+
+
+def to_plain(m):
+    """rclpy message -> nested dict/list of plain values (independent of rosidl helpers).
+
+    Self-contained (no module-level names): test_interfaces ships its source to a child process."""
+    if hasattr(m, "get_fields_and_field_types"):
+        return {f: to_plain(getattr(m, f)) for f in m.get_fields_and_field_types()}
+    if isinstance(m, (list, tuple)) or type(m).__name__ in ("array", "ndarray"):  # array.array, numpy
+        return [to_plain(v) for v in m]
+    if isinstance(m, bytes) and len(m) == 1:  # a 'byte' field
+        return m[0]
+    return m

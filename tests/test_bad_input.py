@@ -27,6 +27,14 @@ def run_design(capsys, rig, setup="current2"):
     return code, err
 
 
+def assert_one_error_line(code, err, file, key, reason):
+    """Exit status 2 and exactly one stderr line: 'amb-hil: error: <file>: <key>: ...<reason>...'."""
+    assert code == 2, (code, err)
+    assert len(err) == 1, err
+    prefix = f"amb-hil: error: {file}: {key}: "
+    assert err[0].startswith(prefix) and reason in err[0][len(prefix):], err[0]
+
+
 def bh_point(k, field, value):
     def edit(doc):
         doc["magnet"]["bh_curve"][k][field] = value
@@ -54,24 +62,22 @@ CASES = [
 def test_bad_rig_gives_one_line_with_file_key_and_reason(tmp_path, capsys, label, edit, key, reason):
     rig = write_rig(tmp_path, edit)
     code, err = run_design(capsys, rig)
-    assert code == 2
-    assert len(err) == 1, err
-    assert str(rig) in err[0] and f": {key}: " in err[0] and reason in err[0], err[0]
+    assert_one_error_line(code, err, rig, key, reason)
 
 
 def test_unknown_setup_name(capsys):
     code, err = run_design(capsys, RIG, setup="current3")
-    assert code == 2 and len(err) == 1
-    assert str(SETUPS) in err[0] and ": current3: unknown setup" in err[0]
+    assert_one_error_line(code, err, SETUPS, "current3", "unknown setup")
+    assert ": current3: unknown setup" in err[0]   # the reason right after the key
 
 
 def test_yaml_syntax_error_and_missing_file(tmp_path, capsys):
     bad = tmp_path / "broken.yaml"
     bad.write_text("beam: {inertia: [1, 2\n")
     code, err = run_design(capsys, bad)
-    assert code == 2 and len(err) == 1 and str(bad) in err[0] and "invalid YAML" in err[0]
+    assert_one_error_line(code, err, bad, "<top level>", "invalid YAML")
     code, err = run_design(capsys, tmp_path / "absent.yaml")
-    assert code == 2 and len(err) == 1 and "cannot read file" in err[0]
+    assert_one_error_line(code, err, tmp_path / "absent.yaml", "<top level>", "cannot read file")
 
 
 @pytest.mark.parametrize("edit,key,reason", [
@@ -89,8 +95,7 @@ def test_bad_scenario(tmp_path, capsys, edit, key, reason):
     path.write_text(yaml.safe_dump(doc))
     code = main(["sim", str(path)])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1, err
-    assert str(path) in err[0] and f": {key}: " in err[0] and reason in err[0], err[0]
+    assert_one_error_line(code, err, path, key, reason)
 
 
 def test_cli_process_exits_2_without_traceback(tmp_path):

@@ -7,7 +7,6 @@ documented layout (80 '=' separators, 'MSG: pkg/Type', policy names, metadata ve
 """
 from __future__ import annotations
 
-import array
 import json
 import os
 import time
@@ -23,6 +22,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
                        ReliabilityPolicy)
 
 from amb_bringup.bag import BagWriter, message_definition, qos_profiles_yaml
+from helpers import to_plain
 
 SEP = "=" * 80
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
@@ -162,17 +162,6 @@ def test_qos_profiles_yaml_from_rclpy_profiles_and_dicts():
 # BagWriter with real traffic
 
 
-def to_plain(m):
-    """rclpy message -> nested dict/list of plain values."""
-    if hasattr(m, "get_fields_and_field_types"):
-        return {f: to_plain(getattr(m, f)) for f in m.get_fields_and_field_types()}
-    if isinstance(m, (list, tuple, array.array)) or type(m).__name__ == "ndarray":
-        return [to_plain(v) for v in m]
-    if isinstance(m, bytes) and len(m) == 1:  # a 'byte' field
-        return m[0]
-    return m
-
-
 def extract(got, like):
     """A decoded message of any reader -> the shape of `like` (fields by name, lists in full)."""
     if isinstance(like, dict):
@@ -191,72 +180,49 @@ def stamp(msg, k):
     msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = 100 + k, 1000 * k + 7, "beam"
 
 
+def series(cls, n, fields, stamped=True):
+    """n messages cls(**fields(k)), k = 0..n-1, each header stamped by stamp(m, k) unless stamped=False."""
+    out = []
+    for k in range(n):
+        m = cls(**fields(k))
+        if stamped:
+            stamp(m, k)
+        out.append(m)
+    return out
+
+
 def make_messages():
     """topic -> (type, [messages]); several types, empty and non-empty arrays and strings."""
     from amb_interfaces import msg as amb
+    from builtin_interfaces.msg import Time
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from rosgraph_msgs.msg import Clock
 
-    out = {}
-    angles = []
-    for k in range(24):
-        m = amb.Angle()
-        stamp(m, k)
-        m.step = 2**40 + k
-        m.angle = [] if k % 3 == 0 else [1e-3 * k, -2.5e-4 * k]  # some end in an empty float64[]
-        angles.append(m)
-    out["/bag_test/angle"] = ("amb_interfaces/msg/Angle", angles)
-    second = []
-    for k in range(3):
-        m = amb.Angle()
-        stamp(m, k)
-        m.step, m.angle = k, [float(k)]
-        second.append(m)
-    out["/bag_test/angle_ref"] = ("amb_interfaces/msg/Angle", second)  # same type: one schema
-    currents = []
-    for k in range(20):
-        m = amb.CoilCurrent()
-        stamp(m, k)
-        m.step, m.current = k, [1.5 + k, -0.25, 3e-3 * k, 1 / 3]
-        currents.append(m)
-    out["/bag_test/coil_current"] = ("amb_interfaces/msg/CoilCurrent", currents)
-    estimates = []
-    for k in range(15):
-        m = amb.StateEstimate()
-        stamp(m, k)
-        m.step = 10 * k
-        m.estimator = "" if k % 4 == 0 else "ekf_saturation"
-        m.state_names = [] if k % 5 == 0 else ["theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]"]
-        m.state = [] if k % 5 == 0 else [1e-4 * k, -0.5, 2.25e-3]
-        m.covariance = [] if k % 2 else [0.1 * i + k for i in range(9)]
-        m.innovation = [] if k % 3 == 0 else [-1.25e-6 * k]
-        m.nis = 0.5 * k + 1 / 7
-        estimates.append(m)
-    out["/bag_test/state_estimate"] = ("amb_interfaces/msg/StateEstimate", estimates)
-    truths = []
-    for k in range(10):
-        m = amb.TrueState()
-        stamp(m, k)
-        m.step, m.state_names, m.state = k, ["theta[rad]", "flux_1[Wb]"], [2e-4 * k, 1e-5 + k]
-        truths.append(m)
-    out["/bag_test/true_state"] = ("amb_interfaces/msg/TrueState", truths)
-    clocks = []
-    for k in range(10):
-        m = Clock()
-        m.clock.sec, m.clock.nanosec = 5000 + k, 999_999_000 + k
-        clocks.append(m)
-    out["/bag_test/clock"] = ("rosgraph_msgs/msg/Clock", clocks)
-    diags = []
-    for k in range(3):
-        m = DiagnosticArray()
-        stamp(m, k)
-        m.status = [DiagnosticStatus(level=bytes([k % 4]), name=f"amb/plant{k}", message="ok",
-                                     hardware_id="sim",
+    return {
+        "/bag_test/angle": ("amb_interfaces/msg/Angle", series(amb.Angle, 24, lambda k: dict(
+            step=2**40 + k,
+            angle=[] if k % 3 == 0 else [1e-3 * k, -2.5e-4 * k]))),  # some end in an empty float64[]
+        "/bag_test/angle_ref": ("amb_interfaces/msg/Angle", series(amb.Angle, 3, lambda k: dict(  # same type: one schema
+            step=k, angle=[float(k)]))),
+        "/bag_test/coil_current": ("amb_interfaces/msg/CoilCurrent", series(amb.CoilCurrent, 20, lambda k: dict(
+            step=k, current=[1.5 + k, -0.25, 3e-3 * k, 1 / 3]))),
+        "/bag_test/state_estimate": ("amb_interfaces/msg/StateEstimate", series(amb.StateEstimate, 15, lambda k: dict(
+            step=10 * k,
+            estimator="" if k % 4 == 0 else "ekf_saturation",
+            state_names=[] if k % 5 == 0 else ["theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]"],
+            state=[] if k % 5 == 0 else [1e-4 * k, -0.5, 2.25e-3],
+            covariance=[] if k % 2 else [0.1 * i + k for i in range(9)],
+            innovation=[] if k % 3 == 0 else [-1.25e-6 * k],
+            nis=0.5 * k + 1 / 7))),
+        "/bag_test/true_state": ("amb_interfaces/msg/TrueState", series(amb.TrueState, 10, lambda k: dict(
+            step=k, state_names=["theta[rad]", "flux_1[Wb]"], state=[2e-4 * k, 1e-5 + k]))),
+        "/bag_test/clock": ("rosgraph_msgs/msg/Clock", series(Clock, 10, lambda k: dict(
+            clock=Time(sec=5000 + k, nanosec=999_999_000 + k)), stamped=False)),
+        "/bag_test/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", series(DiagnosticArray, 3, lambda k: dict(
+            status=[DiagnosticStatus(level=bytes([k % 4]), name=f"amb/plant{k}", message="ok", hardware_id="sim",
                                      values=[KeyValue(key="step", value=str(k)), KeyValue(key="unit", value="µs")]),
-                    DiagnosticStatus(level=b"\x02", name="amb/estimator", message="", hardware_id="", values=[])]
-        diags.append(m)
-    out["/bag_test/diagnostics"] = ("diagnostic_msgs/msg/DiagnosticArray", diags)
-    return out
+                    DiagnosticStatus(level=b"\x02", name="amb/estimator", message="", hardware_id="", values=[])]))),
+    }
 
 
 PUB_QOS = {

@@ -85,7 +85,8 @@ def test_configuration_a_is_unstable_with_the_current_loop_and_stable_on_an_idea
     d = design_beam(RIG_DATA, load_setup(SETUPS, "current2"))
     with_loop = [c for c in d.checks if c.name.startswith("full plant (ideal iron, current amplifier), with estimator")]
     assert len(with_loop) == 1 and not with_loop[0].stable
-    assert 5.0 < with_loop[0].max_real < 40.0          # a slow real-axis divergence, not a fast mode
+    # a slowly growing oscillation, not a fast divergence: the complex pair ~ +15.5 +/- 1729j 1/s (~275 Hz)
+    assert 5.0 < with_loop[0].max_real < 40.0
     ideal = ideal_source_check(d)
     assert ideal.stable
     match_within([z for z in ideal.eigenvalues if abs(z.real + 2390) < 50],

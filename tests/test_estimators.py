@@ -18,15 +18,21 @@ def linear_beam(setup="current4"):
     return d, d.Ad, d.Bd, d.model.C, d.Q * d.sample_time, d.R / d.sample_time
 
 
+def ekf_and_filterpy(Ad, Bd, C, Qd, Rd, x0, P0):
+    """Our EKF on the linear model x+ = Ad x + Bd u, y = C x, and filterpy's KalmanFilter on the same."""
+    ekf = ExtendedKalmanFilter(lambda x, u: (Ad @ x + Bd @ u, Ad), lambda x: (C @ x, C), Qd, Rd, x0, P0)
+    kf = KalmanFilter(dim_x=Ad.shape[0], dim_z=C.shape[0], dim_u=Bd.shape[1])
+    kf.x, kf.P, kf.F, kf.B, kf.H, kf.Q, kf.R = x0.copy(), P0.copy(), Ad, Bd, C, Qd, Rd
+    return ekf, kf
+
+
 def test_ekf_on_a_linear_model_equals_filterpy_kalman_filter():
     d, Ad, Bd, C, Qd, Rd = linear_beam()
-    n, m = Bd.shape
+    m = Bd.shape[1]
     rng = np.random.default_rng(7)
     x0 = np.array([2e-3, 0.0, 0.1, -0.1])
     P0 = np.diag([1e-6, 1e2, 1e-2, 1e-2])
-    ekf = ExtendedKalmanFilter(lambda x, u: (Ad @ x + Bd @ u, Ad), lambda x: (C @ x, C), Qd, Rd, x0, P0)
-    kf = KalmanFilter(dim_x=n, dim_z=C.shape[0], dim_u=m)
-    kf.x, kf.P, kf.F, kf.B, kf.H, kf.Q, kf.R = x0.copy(), P0.copy(), Ad, Bd, C, Qd, Rd
+    ekf, kf = ekf_and_filterpy(Ad, Bd, C, Qd, Rd, x0, P0)
     x_true = np.array([1.5e-3, 5.0, 0.05, -0.02])
     u = np.zeros(m)
     for k in range(300):
@@ -60,9 +66,8 @@ def test_predict_and_correct_halves_each_equal_filterpy_predict_and_update():
     command is in): each half on its own must be the textbook step."""
     d, Ad, Bd, C, Qd, Rd = linear_beam("voltage")
     x0, P0 = np.array([1e-3, 0.0, 1e-5, -1e-5]), np.diag([1e-6, 1e2, 1e-8, 1e-8])
-    ekf = ExtendedKalmanFilter(lambda x, u: (Ad @ x + Bd @ u, Ad), lambda x: (C @ x, C), Qd, Rd, x0, P0)
-    kf = KalmanFilter(dim_x=4, dim_z=3, dim_u=2)
-    kf.x, kf.P, kf.F, kf.B, kf.H, kf.Q, kf.R = x0.copy(), P0.copy(), Ad, Bd, C, Qd, Rd
+    ekf, kf = ekf_and_filterpy(Ad, Bd, C, Qd, Rd, x0, P0)
+    assert (kf.dim_x, kf.dim_z, kf.dim_u) == (4, 3, 2)
     rng = np.random.default_rng(3)
     for _ in range(50):
         u = rng.standard_normal(2)

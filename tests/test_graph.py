@@ -23,13 +23,19 @@ from amb_ros.qos import GRAPH_QOS
 from helpers import CONFIG, short_scenario
 
 EXECUTABLES = [PLANT, ESTIMATOR, CONTROLLER, RECORDER]
+SCENARIO_NODES = [PLANT, ESTIMATOR, CONTROLLER]   # the executables that take a scenario parameter
+# every per-step topic of a beam run, by short name
+BEAM_TOPICS = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "voltage", "sim/true_state",
+                                        "state_estimate", "voltage_command")}
 
 
 @pytest.mark.parametrize("exe", EXECUTABLES, ids=[e.name for e in EXECUTABLES])
-def test_executable_is_where_ros2_run_finds_it_and_rejects_a_missing_scenario(exe):
+def test_executable_is_where_ros2_run_finds_it(exe):
     assert exe.path.is_file() and os.access(exe.path, os.X_OK)
-    if exe is RECORDER:
-        return
+
+
+@pytest.mark.parametrize("exe", SCENARIO_NODES, ids=[e.name for e in SCENARIO_NODES])
+def test_node_rejects_a_missing_scenario(exe):
     proc = subprocess.run([str(exe.path)], capture_output=True, text=True, timeout=60, env=dict(os.environ))
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
@@ -70,15 +76,13 @@ def test_lockstep_graph_equals_the_offline_run(voltage_run):
 def test_every_published_sample_is_in_the_bag(voltage_run):
     scenario_file, bag = voltage_run
     steps = load_beam_scenario(scenario_file).steps
-    topics = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "voltage", "sim/true_state",
-                                       "state_estimate", "voltage_command")}
-    data = read_by_step(bag, topics)
+    data = read_by_step(bag, BEAM_TOPICS)
     for t, by_step in data.items():
         assert sorted(by_step) == list(range(steps + 1)), t
     with open(bag, "rb") as f:
         summary = make_reader(f).get_summary()
     counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
-    for t in topics.values():
+    for t in BEAM_TOPICS.values():
         assert counts[t] >= steps + 1, t   # re-published samples (stall recovery) may add copies
     assert counts["/clock"] >= steps + 1
 
@@ -88,13 +92,12 @@ def test_same_seed_gives_identical_message_values(voltage_run, tmp_path):
     second = tmp_path / "again.mcap"
     failure, _ = run_graph(scenario_file, "ekf_saturation", second, timeout_s=120)
     assert failure == ""
-    topics = {t: f"/amb/{t}" for t in ("angle", "current", "state_estimate", "voltage_command", "sim/true_state")}
-    a, b = read_by_step(first, topics), read_by_step(second, topics)
-    for t in topics:
+    a, b = read_by_step(first, BEAM_TOPICS), read_by_step(second, BEAM_TOPICS)
+    for t in BEAM_TOPICS:
         assert a[t].keys() == b[t].keys()
         for k in a[t]:
             fa, fb = a[t][k], b[t][k]
-            for name in ("angle", "current", "state", "voltage", "covariance", "innovation"):
+            for name in ("angle", "current", "flux_density", "state", "voltage", "covariance", "innovation"):
                 if hasattr(fa, name):
                     assert list(getattr(fa, name)) == list(getattr(fb, name)), (t, k, name)
 
@@ -142,12 +145,10 @@ def test_offline_sim_writes_the_same_bag_as_the_graph(voltage_run, tmp_path):
     scenario_file, graph_bag = voltage_run
     offline_bag = tmp_path / "offline.mcap"
     assert main(["sim", str(scenario_file), "--estimator", "ekf_saturation", "--out", str(offline_bag)]) == 0
-    topics = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "voltage", "sim/true_state",
-                                       "state_estimate", "voltage_command")}
-    a, b = read_by_step(graph_bag, topics), read_by_step(offline_bag, topics)
+    a, b = read_by_step(graph_bag, BEAM_TOPICS), read_by_step(offline_bag, BEAM_TOPICS)
     fields = ("angle", "current", "flux_density", "voltage", "state", "state_names", "covariance", "innovation", "nis",
               "estimator")
-    for t in topics:
+    for t in BEAM_TOPICS:
         assert a[t].keys() == b[t].keys(), t
         for k in a[t]:
             for f in fields:

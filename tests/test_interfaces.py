@@ -4,22 +4,16 @@ from __future__ import annotations
 import inspect
 import json
 import os
+import re
 import subprocess
 import sys
 import time
 
 import rclpy
 from amb_interfaces import msg as amb_msg
+from rosidl_parser.definition import AbstractNestedType, Array, BoundedSequence, BoundedString, BoundedWString
 
-
-def to_plain(m):
-    """Message -> nested dict/list of plain values (independent of rosidl helpers)."""
-    if hasattr(m, "get_fields_and_field_types"):
-        return {f: to_plain(getattr(m, f)) for f in m.get_fields_and_field_types()}
-    if isinstance(m, (list, tuple)) or type(m).__name__ == "array":
-        return [to_plain(v) for v in m]
-    return m
-
+from helpers import to_plain
 
 CONV = inspect.getsource(to_plain)
 
@@ -106,11 +100,25 @@ def test_every_message_type_round_trips_between_processes():
         assert received[t] == sent[t], t
 
 
+# how rosidl spells a bounded or fixed-size type: sequence<double, 3>, string<8> / wstring<8>, double[3]
+BOUNDED_OR_FIXED = re.compile(r"sequence<[^>]*,|string<\d+>|\[")
+
+
+def bounded_or_fixed(slot) -> bool:
+    """A rosidl_parser.definition type that is, or holds, a bounded sequence/string or a fixed array."""
+    if isinstance(slot, (BoundedSequence, Array, BoundedString, BoundedWString)):
+        return True
+    return isinstance(slot, AbstractNestedType) and bounded_or_fixed(slot.value_type)
+
+
 def test_messages_follow_the_contract():
-    """header + uint64 step in every type; only unbounded arrays (no bounded sequences)."""
+    """header + uint64 step in every type; only unbounded arrays and strings (nothing bounded or fixed-size)."""
     for t in TYPES:
-        fields = getattr(amb_msg, t).get_fields_and_field_types()
+        cls = getattr(amb_msg, t)
+        fields = cls.get_fields_and_field_types()
         assert fields["header"] == "std_msgs/Header", t
         assert fields["step"] == "uint64", t
-        for name, typ in fields.items():
-            assert "<=" not in typ and "[" not in typ, f"{t}.{name} is bounded or fixed-size: {typ}"
+        assert len(cls.SLOT_TYPES) == len(fields), t
+        for (name, typ), slot in zip(fields.items(), cls.SLOT_TYPES):
+            assert not BOUNDED_OR_FIXED.search(typ), f"{t}.{name} is bounded or fixed-size: {typ}"
+            assert not bounded_or_fixed(slot), f"{t}.{name} is bounded or fixed-size: {slot!r}"

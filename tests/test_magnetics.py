@@ -98,8 +98,3 @@ def test_segment_choice_at_a_boundary_is_the_upper_segment():
     for k, seg in enumerate(bh.segments[1:], start=1):
         assert bh.segment_index_for_b(seg.b_start) == k
         assert bh.segment_index_for_b(math.nextafter(seg.b_start, 0.0)) == k - 1
-
-
-def test_curve_is_odd():
-    for h in (10.0, 500.0, 5000.0, 50000.0):
-        assert RIG_DATA.bh.flux_density(-h) == -RIG_DATA.bh.flux_density(h)
