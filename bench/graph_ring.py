@@ -25,14 +25,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-import yaml
-from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
-
 import re
 import time
 
-from amb_bringup.bag_runs import read_by_step
+import yaml
+
+from amb_bringup.bag_runs import last_diagnostics, read_by_step
 from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, run_graph, write_params
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -107,13 +105,7 @@ def scenario_with(tmp: Path, steps: int) -> Path:
 
 
 def plant_diagnostics(bag: Path) -> dict:
-    last = {}
-    with open(bag, "rb") as f:
-        for _, _, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/diagnostics"]):
-            for s in msg.status:
-                if s.name == "plant_sim":
-                    last = {kv.key: kv.value for kv in s.values}
-    return last
+    return last_diagnostics(bag, "plant_sim")
 
 
 def lost_samples(bag: Path, steps: int) -> int:

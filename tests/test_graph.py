@@ -13,7 +13,7 @@ import pytest
 import rclpy
 from mcap.reader import make_reader
 
-from amb_bringup.bag_runs import bag_to_run, read_by_step
+from amb_bringup.bag_runs import bag_to_run, last_diagnostics, read_by_step
 from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, RECORDER, run_graph
 from amb_core.beam.closed_loop import run_beam
 from amb_core.beam.design import design_beam
@@ -165,7 +165,6 @@ def test_offline_sim_writes_the_same_bag_as_the_graph(voltage_run, tmp_path):
 
 def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
     """Free-running with the real-time options (SCHED_FIFO where permitted, a polled tick)."""
-    from mcap_ros2.decoder import DecoderFactory
     scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.004, step_time=0.002)
     bag = tmp_path / "free.mcap"
     failure, code = run_graph(scenario_file, "steady_state", bag, timeout_s=120, rate_hz=500.0,
@@ -174,13 +173,8 @@ def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
     steps = load_beam_scenario(scenario_file).steps
     data = read_by_step(bag, {"truth": "/amb/sim/true_state", "angle": "/amb/angle"})
     assert sorted(data["truth"]) == list(range(steps + 1)) == sorted(data["angle"])
-    last = None
-    with open(bag, "rb") as f:
-        for _, _, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/diagnostics"]):
-            for status in msg.status:
-                if status.name == "plant_sim":
-                    last = {kv.key: kv.value for kv in status.values}
-    assert last is not None and last["mode"] == "free_running"
+    last = last_diagnostics(bag, "plant_sim")
+    assert last.get("mode") == "free_running"
     assert last["scheduling"] == "SCHED_FIFO 10" or last["scheduling"].startswith("ordinary (SCHED_FIFO 10 refused")
     # one tick per published sample (it applies the command answering that sample), each classified once
     ticks = int(last["ticks"])

@@ -245,7 +245,11 @@ def qos_profiles_yaml(profiles: Any) -> str:
     objects or plain dicts with the same keys (policies as strings or rmw enum numbers), or one
     of these on its own.
     """
-    return _dump_yaml(_qos_dicts(profiles)).rstrip("\n")
+    return _qos_yaml(_qos_dicts(profiles))
+
+
+def _qos_yaml(dicts: list[dict[str, Any]]) -> str:
+    return _dump_yaml(dicts).rstrip("\n")
 
 
 def type_hash_string(type_hash: Any) -> str:
@@ -336,10 +340,6 @@ class BagWriter:
         self.close()
 
     @property
-    def path(self) -> Path:
-        return self._path
-
-    @property
     def closed(self) -> bool:
         return self._closed
 
@@ -379,7 +379,7 @@ class BagWriter:
                 self._schema_ids[full_type] = schema_id
             channel_id = self._writer.register_channel(
                 topic=topic, message_encoding=SERIALIZATION_FORMAT, schema_id=schema_id,
-                metadata={"offered_qos_profiles": _dump_yaml(qos).rstrip("\n"),
+                metadata={"offered_qos_profiles": _qos_yaml(qos),
                           "topic_type_hash": hash_text})
             self._topics[topic] = _Topic(topic, full_type, channel_id, qos, hash_text)
 
@@ -415,12 +415,8 @@ class BagWriter:
             self._writer.add_attachment(create_time=now, log_time=now, name=name,
                                         media_type=media_type, data=payload)
 
-    def bag_metadata(self) -> dict[str, Any]:
-        """The rosbag2 BagMetadata (version 9) of what has been written so far, as a dict."""
-        with self._lock:
-            return self._bag_metadata()
-
     def _bag_metadata(self) -> dict[str, Any]:
+        """The rosbag2 BagMetadata (version 9) of what has been written so far, as a dict."""
         total = sum(t.count for t in self._topics.values())
         if self._start_ns is None:
             # rosbag2 starts from time_point(nanoseconds::max()) and keeps it for an empty bag

@@ -12,8 +12,12 @@ from mcap_ros2.decoder import DecoderFactory
 from amb_core.beam.closed_loop import BeamRun
 from amb_core.beam.design import BeamDesign
 from amb_core.beam.scenario import BeamScenario
-from amb_ros.beam_messages import command_field
-from amb_ros.topics import DEFAULT_NAMESPACE, command_topic, full_name
+from amb_core.beam.plant import FLUX_STATE_NAMES
+from amb_core.beam.sensors import measurement_vector
+from amb_ros.beam_messages import command_spec
+from amb_ros.topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, ESTIMATE_TOPIC, SENSOR_TOPICS, full_name
+
+PLANT_STATES = len(FLUX_STATE_NAMES)   # /sim/true_state: the plant state, then the coil currents (TRUE_STATE_NAMES)
 
 
 def read_by_step(path: str | Path, topics: dict[str, str]) -> dict[str, dict[int, object]]:
@@ -27,11 +31,22 @@ def read_by_step(path: str | Path, topics: dict[str, str]) -> dict[str, dict[int
     return out
 
 
+def last_diagnostics(path: str | Path, node: str) -> dict[str, str]:
+    """The key/values of the last /diagnostics status a node published in the bag ({} if none)."""
+    last: dict[str, str] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, _, _, msg in reader.iter_decoded_messages(topics=[DIAGNOSTICS_TOPIC]):
+            for status in msg.status:
+                if status.name == node:
+                    last = {kv.key: kv.value for kv in status.values}
+    return last
+
+
 def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
                namespace: str = DEFAULT_NAMESPACE, failure: str = "") -> BeamRun:
-    cmd, _ = command_topic(scenario.amplifier)
-    topics = {k: full_name(namespace, k) for k in ("sim/true_state", "angle", "current", "flux_density", "voltage",
-                                                   "state_estimate", cmd)}
+    cmd = command_spec(scenario.amplifier).topic
+    topics = {k: full_name(namespace, k) for k in (*SENSOR_TOPICS, ESTIMATE_TOPIC[0], cmd)}
     data = read_by_step(path, topics)
     commands = data[cmd]
     steps = sorted(data["sim/true_state"])
@@ -40,10 +55,9 @@ def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
         raise ValueError(f"{path}: plant samples missing from the recording (have {n}, "
                          f"last step {steps[-1] if steps else None})")
     n_y = design.model.C.shape[0]
-    field = command_field(scenario.amplifier)
+    field = command_spec(scenario.amplifier).field
     truth = np.array([data["sim/true_state"][k].state for k in steps])
-    measured = np.column_stack([[data["angle"][k].angle[0] for k in steps],
-                                np.array([data["current"][k].current for k in steps])])[:, :n_y]
+    measured = np.array([measurement_vector(data["angle"][k].angle[0], data["current"][k].current, n_y) for k in steps])
 
     def by_step(msgs, attr, width):
         """Estimates and commands by sample; NaN where a free-running sample got none."""
@@ -54,7 +68,7 @@ def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
         return rows
     reference = scenario.reference_series(n)
     return BeamRun(scenario, estimator, design, np.arange(n) * scenario.setup.sample_time,
-                   truth[:, :4], truth[:, 4:6], np.array([data["flux_density"][k].flux_density for k in steps]),
+                   truth[:, :PLANT_STATES], truth[:, PLANT_STATES:], np.array([data["flux_density"][k].flux_density for k in steps]),
                    np.array([data["voltage"][k].voltage for k in steps]), measured,
                    by_step(data["state_estimate"], "state", design.model.A.shape[0]),
                    by_step(commands, field, 2), reference, failure)

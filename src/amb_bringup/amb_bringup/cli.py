@@ -6,11 +6,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-from amb_core.config import ConfigError
+from amb_core.config import EXIT_CONFIG, ConfigError
 
-from .cli_paths import repo_root
+from .cli_paths import repo_root, scenario_file
 
-EXIT_CONFIG = 2
 # paper 000 §4.1, configuration (b): lift-up and reference step, saturation EKF + LQ, as a node graph
 DEMO_SCENARIO = "beam_current4"
 
@@ -29,7 +28,7 @@ def cmd_sim(args) -> int:
 
 def cmd_demo(args) -> int:
     from . import graph_run
-    args.scenario = str(repo_root() / "config" / "scenarios" / f"{DEMO_SCENARIO}.yaml")
+    args.scenario = str(scenario_file(DEMO_SCENARIO))
     args.plot = args.plot or str(Path("runs") / "demo.png")
     args.out = args.out or str(Path("runs") / "demo.mcap")
     return graph_run.main(args)

@@ -11,3 +11,8 @@ def repo_root() -> Path:
 
 def default_setups() -> Path:
     return repo_root() / "config" / "setups" / "beam_lq.yaml"
+
+
+def scenario_file(name: str) -> Path:
+    """config/scenarios/<name>.yaml."""
+    return repo_root() / "config" / "scenarios" / f"{name}.yaml"

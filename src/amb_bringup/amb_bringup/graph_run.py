@@ -22,6 +22,7 @@ from amb_core.beam.design import design_beam
 from amb_core.beam.metrics import beam_metrics
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
+from amb_ros.scheduling import realtime_priority_problem, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
 
 from .bag_runs import bag_to_run
@@ -157,23 +158,26 @@ def run_graph(scenario_file: Path, estimator: str, bag: Path, timeout_s: float |
     return failure, code
 
 
-def scenario_and_estimator(args):
+def graph_arguments(args):
+    """The scenario, estimator and scheduling options of `run` and `params`, checked."""
     scenario_file = Path(args.scenario)
     scenario = load_beam_scenario(scenario_file)
     estimator = args.estimator or default_estimator(scenario)
-    if estimator not in scenario.estimators:
-        raise ConfigError(scenario_file, "estimators", f"--estimator {estimator} is not listed in this scenario")
-    if not 0 <= args.realtime_priority <= 99:
-        raise ConfigError("<command line>", "--realtime-priority",
-                          f"must be 0 (ordinary scheduling) or a SCHED_FIFO priority 1-99, got {args.realtime_priority}")
-    if args.tick_spin and (args.free_running is None or not 0 < args.tick_spin < 1.0 / args.free_running):
-        raise ConfigError("<command line>", "--tick-spin",
-                          f"needs --free-running and must be shorter than its period, got {args.tick_spin}")
+    scenario.require_estimator(estimator, "--estimator")
+    problem = realtime_priority_problem(args.realtime_priority)
+    if problem:
+        raise ConfigError("<command line>", "--realtime-priority", problem)
+    if args.tick_spin:
+        if args.free_running is None:
+            raise ConfigError("<command line>", "--tick-spin", "needs --free-running")
+        problem = tick_spin_problem(args.tick_spin, args.free_running)
+        if problem:
+            raise ConfigError("<command line>", "--tick-spin", problem)
     return scenario_file, scenario, estimator
 
 
 def params_main(args) -> int:
-    scenario_file, scenario, estimator = scenario_and_estimator(args)
+    scenario_file, scenario, estimator = graph_arguments(args)
     out = Path(args.out or f"runs/{scenario.name}.params.yaml")
     write_params(out, scenario_file, estimator, out.with_suffix("").with_suffix(".mcap"), record=False,
                  rate_hz=args.free_running, realtime_priority=args.realtime_priority, tick_spin=args.tick_spin)
@@ -182,7 +186,7 @@ def params_main(args) -> int:
 
 
 def main(args) -> int:
-    scenario_file, scenario, estimator = scenario_and_estimator(args)
+    scenario_file, scenario, estimator = graph_arguments(args)
     bag = Path(args.out or f"runs/{scenario.name}.mcap")
     mode = "lockstep" if args.free_running is None else f"free-running at {args.free_running:g} Hz"
     print(f"running {scenario.name} as a node graph ({estimator}, {mode}), recording to {bag}", file=sys.stderr, flush=True)

@@ -9,12 +9,12 @@ from ament_index_python.packages import get_package_share_directory
 from rclpy.serialization import serialize_message
 
 from amb_ros.beam_messages import command_message, estimate_message, sensor_messages
+from amb_ros.messages import stamp_ns
 from amb_ros.qos import GRAPH_QOS
 from amb_ros.topics import DEFAULT_NAMESPACE, full_name, graph_topics
 
 from .bag import BagWriter
 from .run_config import run_attachments, run_custom_data
-
 
 
 def type_hash(type_name: str) -> str:
@@ -37,19 +37,19 @@ class OfflineRecorder:
             self.writer.attach(name, data)
         self.registered: set[str] = set()
 
-    def _write(self, relative: str, msg, k: int) -> None:
+    def _write(self, relative: str, msg, t_ns: int) -> None:
         topic = full_name(DEFAULT_NAMESPACE, relative)
         if topic not in self.registered:
             self.writer.add_topic(topic, self.types[topic], qos_profiles=[GRAPH_QOS], type_hash=type_hash(self.types[topic]))
             self.registered.add(topic)
-        t = int(round(k * self.dt * 1e9))
-        self.writer.write(topic, serialize_message(msg), t, t)
+        self.writer.write(topic, serialize_message(msg), t_ns, t_ns)
 
     def __call__(self, k, truth, reading, estimate, command) -> None:
+        t_ns = stamp_ns(k, self.dt)
         for topic, msg in sensor_messages(k, self.dt, truth, reading):
-            self._write(topic, msg, k)
-        self._write("state_estimate", estimate_message(k, self.dt, self.estimator, self.state_names, estimate), k)
-        self._write(*command_message(self.scenario.amplifier, k, self.dt, command), k)
+            self._write(topic, msg, t_ns)
+        self._write("state_estimate", estimate_message(k, self.dt, self.estimator, self.state_names, estimate), t_ns)
+        self._write(*command_message(self.scenario.amplifier, k, self.dt, command), t_ns)
 
     def close(self) -> None:
         self.writer.close()

@@ -33,7 +33,7 @@ from std_msgs.msg import Int64
 from amb_ros.node_main import main_for
 from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS
 from amb_ros.scheduling import lower_process_priority
-from amb_ros.topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
+from amb_ros.topics import COMMAND_TOPICS, DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
 
 from .bag import BagWriter, type_hash_string
 from .run_config import run_custom_data, run_attachments
@@ -55,7 +55,6 @@ class RecorderNode(Node):
         namespace = self.declare_parameter("topic_namespace", DEFAULT_NAMESPACE).value
         scenario = self.declare_parameter("scenario", "").value
         self.niceness = int(self.declare_parameter("niceness", DEFAULT_NICENESS).value)
-        out.parent.mkdir(parents=True, exist_ok=True)
         self.writer = BagWriter(out, custom_data=run_custom_data(scenario))
         for name, data in run_attachments(scenario):
             self.writer.attach(name, data)
@@ -67,6 +66,7 @@ class RecorderNode(Node):
             qos = DIAGNOSTICS_QOS if topic == DIAGNOSTICS_TOPIC else GRAPH_QOS
             self.create_subscription(message_class(type_name), topic, self._callback(topic), qos, raw=True)
         self.per_sample = sample_topics(namespace)
+        self.command_topics = {full_name(namespace, t) for t in COMMAND_TOPICS}
         self._ready = False
         self.progress_pub = self.create_publisher(Int64, full_name(namespace, RECORDER_PROGRESS_TOPIC), GRAPH_QOS)
         self.create_timer(PROGRESS_PERIOD_S, self.publish_progress)
@@ -82,8 +82,7 @@ class RecorderNode(Node):
         if self._ready:
             return True
         found = {t for t in self.per_sample if self.count_publishers(t) > 0}
-        commands = {t for t in self.per_sample if t.endswith(("voltage_command", "current_reference"))}
-        self._ready = (set(self.per_sample) - commands) <= found and bool(found & commands)
+        self._ready = (set(self.per_sample) - self.command_topics) <= found and bool(found & self.command_topics)
         return self._ready
 
     def publish_progress(self) -> None:

@@ -16,7 +16,7 @@ from amb_core.magnetics import IdealIronCircuit, inductance, pair_stiffnesses
 from amb_core.beam.rig import load_beam_rig
 from amb_core.beam.scenario import load_beam_scenario
 
-from .cli_paths import default_setups, repo_root
+from .cli_paths import default_setups, repo_root, scenario_file
 from .tables import format_table
 
 # scenarios whose lift-up stands for each configuration of the paper's §4.1; (a) on both plants
@@ -101,7 +101,7 @@ def liftup_comparison() -> list[dict]:
     out = []
     for setup, values in published()["min_angle_liftup_mrad"].items():
         for name in LIFTUP_SCENARIOS[setup]:
-            scenario = load_beam_scenario(repo_root() / "config" / "scenarios" / f"{name}.yaml")
+            scenario = load_beam_scenario(scenario_file(name))
             design = design_beam(scenario.rig, scenario.setup)
             for estimator, paper in values.items():
                 m = beam_metrics(run_beam(scenario, estimator, design))

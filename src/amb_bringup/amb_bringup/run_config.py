@@ -4,9 +4,8 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
-import yaml
-
 import amb_core
+from amb_core.beam.scenario import load_beam_scenario
 
 from .cli_paths import repo_root
 
@@ -25,9 +24,8 @@ def run_files(scenario: str) -> list[Path]:
     """The scenario file and the rig and setups files it names."""
     if not scenario:
         return []
-    path = Path(scenario)
-    doc = yaml.safe_load(path.read_text())
-    return [path] + [path.parent / doc[k] for k in ("rig", "setups") if isinstance(doc.get(k), str)]
+    loaded = load_beam_scenario(scenario)
+    return [Path(scenario), Path(loaded.rig.source), Path(loaded.setup.source)]
 
 
 def run_custom_data(scenario: str) -> dict[str, str]:

@@ -1,4 +1,5 @@
-"""`amb-hil sim` / `amb-hil demo`: offline closed-loop runs of beam scenarios with a metrics table."""
+"""`amb-hil sim`: offline closed-loop runs of beam scenarios with a metrics table (also printed
+by `run` and `demo` for a recorded graph run)."""
 from __future__ import annotations
 
 import json
@@ -55,8 +56,7 @@ def run_scenario(path: str, only: list[str] | None, out: str | None = None):
     scenario = load_beam_scenario(path)
     names = list(only) if only else list(scenario.estimators)
     for name in names:
-        if name not in scenario.estimators:
-            raise ConfigError(path, "estimators", f"--estimator {name} is not listed in this scenario")
+        scenario.require_estimator(name, "--estimator")
     design = design_beam(scenario.rig, scenario.setup)
     runs = []
     for name in names:
@@ -80,7 +80,7 @@ def stability_warnings(design, amplifier) -> list[str]:
     if amplifier is AmplifierMode.IDEAL_CURRENT:
         checks = [ideal_source_check(design)]
     else:
-        checks = [c for c in design.checks if "with estimator" in c.name or "sampled" in c.name]
+        checks = [c for c in design.checks if c.with_estimator]
     return [f"design {design.setup.name} is linearly UNSTABLE on the {c.name} (max Re {c.max_real:+.1f} 1/s)"
             for c in checks if not c.stable]
 
@@ -88,7 +88,7 @@ def stability_warnings(design, amplifier) -> list[str]:
 def main(args) -> int:
     results = []
     all_runs = []
-    out = getattr(args, "out", None)
+    out = args.out
     if out and len(args.scenario) > 1:
         raise ConfigError(args.scenario[1], "", "--out records one scenario; give one scenario file")
     for path in args.scenario:

@@ -10,23 +10,20 @@ With `estimate_timeout` > 0 (free-running), an estimate that is older than that 
 wall time makes the controller publish the safe command, once per timeout, until estimates
 come again.
 
-Parameters: scenario (YAML path), topic_namespace (/amb), estimate_timeout [s] (0 = off).
+Parameters (besides those of every graph node, amb_ros.graph_node): estimate_timeout [s] (0 = off).
 """
 from __future__ import annotations
 
 import time
 
 from amb_core.beam.closed_loop import make_controller
-from amb_core.beam.linear import operating_command
+from amb_core.beam.scenario import latest_change
 from amb_interfaces import msg as amb_msg
-from amb_ros.graph_node import GraphNode
 from amb_ros.beam_messages import command_message
+from amb_ros.graph_node import GraphNode
 from amb_ros.messages import Rejected, checked_values
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
-from amb_ros.topics import command_topic
-
-REPUBLISH_MEMORY = 8
 
 
 class ControllerNode(GraphNode):
@@ -35,12 +32,9 @@ class ControllerNode(GraphNode):
         self.controller = make_controller(self.design, self.scenario)
         self.reference_changes = self.scenario.reference_changes()
         self.states = self.design.model.A.shape[0]
-        self.safe_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
-        cmd_name, cmd_type = command_topic(self.scenario.amplifier)
-        self.pub = self.create_publisher(getattr(amb_msg, cmd_type), self.topic(cmd_name), GRAPH_QOS)
+        self.pub = self.create_publisher(self.command.msg_class, self.topic(self.command.topic), GRAPH_QOS)
         self.create_subscription(amb_msg.StateEstimate, self.topic("state_estimate"), self.on_estimate, GRAPH_QOS)
         self.next_step = 0
-        self.published: dict[int, object] = {}
         self.estimate_timeout = float(self.declare_parameter("estimate_timeout", 0.0).value)
         self.last_estimate = time.monotonic()
         if self.estimate_timeout > 0:
@@ -60,26 +54,22 @@ class ControllerNode(GraphNode):
         k = msg.step
         self.last_estimate = time.monotonic()
         if k < self.next_step:
-            if k in self.published:
-                self.counts["duplicate estimates"] += 1
-                self.pub.publish(self.published[k])
-            else:
+            if not self.answer_again(k, self.pub, "duplicate estimates"):
                 self.reject("estimates", f"estimate: step {k} is in the past (next {self.next_step})")
             return
-        for j in range(self.next_step, k + 1):   # reference changes of any skipped samples too
-            if j in self.reference_changes:
-                self.controller.set_reference(self.reference_changes[j])
+        reference = latest_change(self.reference_changes, self.next_step, k)   # skipped samples' changes too
+        if reference is not None:
+            self.controller.set_reference(reference)
         try:
             x_hat = checked_values(msg.state, self.states, "estimate")
-            u = [float(v) for v in self.controller.command(x_hat)]
+            u = self.controller.command(x_hat)
         except Rejected as exc:
             self.reject("estimates", str(exc))
             u = self.safe_command
             self.counts["safe commands"] += 1
         _, out = command_message(self.scenario.amplifier, k, self.sample_time, u)
         self.pub.publish(out)
-        self.published[k] = out
-        self.published.pop(k - REPUBLISH_MEMORY, None)
+        self.remember_answer(k, out)
         self.next_step = k + 1
 
 

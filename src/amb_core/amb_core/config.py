@@ -13,6 +13,9 @@ from typing import Any, Iterable
 import yaml
 
 
+EXIT_CONFIG = 2    # exit status of a command or node stopped by a ConfigError
+
+
 class ConfigError(Exception):
     """A configuration problem: which file, which key (dotted path), and why."""
 

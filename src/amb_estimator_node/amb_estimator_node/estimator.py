@@ -13,36 +13,28 @@ The same sensor sample again (a plant re-publication) gets the estimate already 
 Malformed messages (wrong length, NaN/Inf, a step from the past that was never estimated) are
 rejected and counted on /diagnostics; they never reach the filter.
 
-Parameters: scenario (YAML path), estimator (steady_state | ekf_saturation | ekf_classical),
-topic_namespace (/amb), mode (lockstep | free_running).
+Parameters (besides those of every graph node, amb_ros.graph_node): estimator (steady_state |
+ekf_saturation | ekf_classical), mode (lockstep | free_running).
 """
 from __future__ import annotations
 
-import numpy as np
-
 from amb_core.beam.estimation import BeamEstimator
-from amb_core.beam.linear import operating_command
-from amb_core.config import ConfigError
+from amb_core.beam.sensors import measurement_vector
 from amb_interfaces import msg as amb_msg
+from amb_ros.beam_messages import estimate_message
 from amb_ros.graph_node import GraphNode
-from amb_ros.beam_messages import command_field, estimate_message
 from amb_ros.messages import Rejected, checked_values
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
-from amb_ros.topics import command_topic
-
-REPUBLISH_MEMORY = 8   # estimates kept for answering re-published samples
 
 
 class EstimatorNode(GraphNode):
     def __init__(self):
         super().__init__("estimator")
         self.estimator_name = self.declare_parameter("estimator", "ekf_saturation").value
-        if self.estimator_name not in self.scenario.estimators:
-            raise ConfigError(self.scenario.source, "estimators",
-                              f"estimator {self.estimator_name!r} (ROS parameter) is not listed in this scenario")
+        self.scenario.require_estimator(self.estimator_name, "estimator (ROS parameter)")
         self.free_running = self.declare_parameter("mode", "lockstep").value == "free_running"
-        self.last_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
+        self.last_command = self.safe_command
         self.outputs = self.design.model.C.shape[0]
         self.estimator = None
         self.next_step = 0              # sample to correct next
@@ -50,14 +42,11 @@ class EstimatorNode(GraphNode):
         self.angles: dict[int, float] = {}
         self.currents: dict[int, list[float]] = {}
         self.commands: dict[int, list[float]] = {}
-        self.published: dict[int, object] = {}
         self.pub = self.create_publisher(amb_msg.StateEstimate, self.topic("state_estimate"), GRAPH_QOS)
         self.create_subscription(amb_msg.Angle, self.topic("angle"), self.on_angle, GRAPH_QOS)
         if self.outputs > 1:
             self.create_subscription(amb_msg.CoilCurrent, self.topic("current"), self.on_current, GRAPH_QOS)
-        cmd_name, cmd_type = command_topic(self.scenario.amplifier)
-        self.command_field = command_field(self.scenario.amplifier)
-        self.create_subscription(getattr(amb_msg, cmd_type), self.topic(cmd_name), self.on_command, GRAPH_QOS)
+        self.create_subscription(self.command.msg_class, self.topic(self.command.topic), self.on_command, GRAPH_QOS)
 
     def diagnostic_values(self) -> dict[str, str]:
         return {"estimator": self.estimator_name, "next_step": str(self.next_step)}
@@ -65,10 +54,7 @@ class EstimatorNode(GraphNode):
     def accept(self, store: dict, msg, values, what: str, is_sensor: bool) -> None:
         k = msg.step
         if is_sensor and k < self.next_step:
-            if k in self.published:             # re-published sample: answer it again
-                self.counts["duplicate samples"] += 1
-                self.pub.publish(self.published[k])
-            else:
+            if not self.answer_again(k, self.pub, "duplicate samples"):
                 self.reject(what, f"{what}: step {k} is in the past (next {self.next_step})")
             return
         try:
@@ -85,8 +71,7 @@ class EstimatorNode(GraphNode):
         self.accept(self.currents, msg, lambda: checked_values(msg.current, 2, "current"), "current", True)
 
     def on_command(self, msg) -> None:
-        self.accept(self.commands, msg, lambda: checked_values(getattr(msg, self.command_field), 2, "command"),
-                    "command", False)
+        self.accept(self.commands, msg, lambda: self.command_values(msg), "command", False)
 
     def sensors_ready(self, k: int) -> bool:
         return k in self.angles and (self.outputs == 1 or k in self.currents)
@@ -112,14 +97,13 @@ class EstimatorNode(GraphNode):
                 self.predicted = True
             if not self.sensors_ready(k):
                 return
-            y = np.array([self.angles.pop(k), *self.currents.pop(k, [])][:self.outputs])
+            y = measurement_vector(self.angles.pop(k), self.currents.pop(k, ()), self.outputs)
             if self.estimator is None:
                 self.estimator = BeamEstimator(self.estimator_name, self.design, self.scenario.amplifier, y)
             est = self.estimator.correct(y)
             msg = estimate_message(k, self.sample_time, self.estimator_name, self.design.model.state_names, est)
             self.pub.publish(msg)
-            self.published[k] = msg
-            self.published.pop(k - REPUBLISH_MEMORY, None)
+            self.remember_answer(k, msg)
             self.counts["estimates"] += 1
             self.next_step, self.predicted = k + 1, False
 

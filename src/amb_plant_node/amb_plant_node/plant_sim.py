@@ -18,7 +18,7 @@ per-sample topic (/amb/recorder/progress >= -1). In lockstep with `max_recorder_
 the next sample while the recorder is more than that many samples behind, so a long run loses
 nothing.
 
-Parameters: scenario (YAML path), topic_namespace (/amb), mode, rate_hz, tick_spin [s] (free-running:
+Parameters (besides those of every graph node, amb_ros.graph_node): mode, rate_hz, tick_spin [s] (free-running:
 poll the clock for this long before each tick instead of sleeping), stall_timeout [s],
 max_stall_retries, wait_for_subscribers (subscribers of /amb/angle to wait for before sample 0),
 publish_clock, wait_for_recorder, max_recorder_lag (samples, 0 = no recorder back-pressure).
@@ -34,17 +34,17 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Int64
 
 from amb_core.beam.closed_loop import make_sensors
-from amb_core.beam.linear import operating_command
 from amb_core.beam.plant import BeamPlant
 from amb_core.config import ConfigError
 from amb_core.timing import LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
-from amb_ros.beam_messages import command_field, sensor_messages
+from amb_ros.beam_messages import sensor_messages
 from amb_ros.graph_node import GraphNode
-from amb_ros.messages import Rejected, checked_values
+from amb_ros.messages import Rejected
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
-from amb_ros.topics import CLOCK_TOPIC, RECORDER_PROGRESS_TOPIC, SENSOR_TOPICS, command_topic
+from amb_ros.scheduling import tick_spin_problem
+from amb_ros.topics import CLOCK_TOPIC, RECORDER_PROGRESS_TOPIC, SENSOR_TOPICS
 
 EXIT_STALLED = 3
 PROGRESS_PERIOD_S = 2.0
@@ -62,9 +62,8 @@ class PlantSimNode(GraphNode):
         if not self.rate_hz > 0:
             raise ConfigError("<ros parameters>", "plant_sim.rate_hz", f"must be positive, got {self.rate_hz}")
         self.tick_spin = float(self.declare_parameter("tick_spin", 0.0).value)
-        if not 0.0 <= self.tick_spin < 1.0 / self.rate_hz:
-            raise ConfigError("<ros parameters>", "plant_sim.tick_spin",
-                              f"must be at least 0 and shorter than the period 1/rate_hz, got {self.tick_spin}")
+        if tick_spin_problem(self.tick_spin, self.rate_hz):
+            raise ConfigError("<ros parameters>", "plant_sim.tick_spin", tick_spin_problem(self.tick_spin, self.rate_hz))
         self.stall_timeout = self.declare_parameter("stall_timeout", 0.2).value
         self.max_retries = self.declare_parameter("max_stall_retries", 25).value
         self.wait_for = self.declare_parameter("wait_for_subscribers", 1).value
@@ -77,7 +76,6 @@ class PlantSimNode(GraphNode):
         self.plant = BeamPlant(sc.rig, sc.amplifier, self.sample_time, sc.plant_substeps)
         self.plant.reset(sc.initial_angle)
         self.sensors = make_sensors(self.design, sc)
-        self.safe_command = [float(v) for v in operating_command(sc.rig, sc.amplifier)]
         self.last_step = sc.steps
         self.step = -1                 # sample published last; -1 before the start
         self.started = False
@@ -87,10 +85,8 @@ class PlantSimNode(GraphNode):
         self.pubs = {name: self.create_publisher(getattr(amb_msg, t), self.topic(name), GRAPH_QOS)
                      for name, t in SENSOR_TOPICS.items()}
         self.pubs[CLOCK_TOPIC] = self.create_publisher(Clock, CLOCK_TOPIC, GRAPH_QOS)
-        cmd_name, cmd_type = command_topic(sc.amplifier)
-        self.command_field = command_field(sc.amplifier)
-        self.command_topic = self.topic(cmd_name)
-        self.create_subscription(getattr(amb_msg, cmd_type), self.command_topic, self.on_command, GRAPH_QOS)
+        self.command_topic = self.topic(self.command.topic)
+        self.create_subscription(self.command.msg_class, self.command_topic, self.on_command, GRAPH_QOS)
         if self.max_recorder_lag > 0 or self.wait_for_recorder:
             self.create_subscription(Int64, self.topic(RECORDER_PROGRESS_TOPIC), self.on_recorder_progress, GRAPH_QOS)
         self.outbox: list = []
@@ -120,17 +116,18 @@ class PlantSimNode(GraphNode):
                 and (not self.wait_for_recorder or self.recorder_progress >= -1))
 
     def publish_sample(self, k: int) -> None:
-        """Publish the messages of sample k as they are built (the estimator's inputs first) and
-        keep them: a re-publication sends the same values."""
+        """Publish the messages of sample k as they are built (the estimator's inputs first);
+        lockstep keeps them, so that a re-publication sends the same values."""
         if k == 0:
             self.run_start = time.monotonic()
         self.step = k
-        sample = self.plant.sample()
-        truth = [*self.plant.state, *sample.currents]
+        keep = self.mode == "lockstep"
         self.outbox = []
-        for topic, msg in sensor_messages(k, self.sample_time, truth, self.sensors.read(sample), self.publish_clock):
+        reading = self.sensors.read(self.plant.sample())
+        for topic, msg in sensor_messages(k, self.sample_time, self.plant.true_state(), reading, self.publish_clock):
             self.pubs[topic].publish(msg)
-            self.outbox.append((self.pubs[topic], msg))
+            if keep:
+                self.outbox.append((self.pubs[topic], msg))
         self.last_publish = time.monotonic()
 
     def send_outbox(self) -> None:
@@ -142,7 +139,7 @@ class PlantSimNode(GraphNode):
         if not self.started or self.exit_code is not None:
             return
         try:
-            u = checked_values(getattr(msg, self.command_field), 2, "command")
+            u = self.command_values(msg)
         except Rejected as exc:
             # never applied: lockstep holds its sample (the watchdog re-publishes), free-running
             # keeps the last good command
@@ -238,7 +235,7 @@ class PlantSimNode(GraphNode):
         SCHED_FIFO (`realtime_priority`) the tick thread runs one priority above the graph's
         other real-time threads: it is the rig's clock, and a tick must not wait for an
         estimator or controller thread that happens to hold a core."""
-        if self.scheduling.startswith("SCHED_FIFO"):
+        if self.realtime:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(min(99, self.realtime_priority + 1)))
         period = 1.0 / self.rate_hz
         self.publish_times[0] = time.monotonic()

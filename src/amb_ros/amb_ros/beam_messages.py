@@ -3,18 +3,19 @@ recording (`amb-hil sim --out`), so both write the same topics with the same fie
 from __future__ import annotations
 
 from array import array
+from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from rosgraph_msgs.msg import Clock
 
 from amb_core.amplifier import AmplifierMode
+from amb_core.beam.plant import TRUE_STATE_NAMES
 from amb_core.beam.sensors import BeamReading
 from amb_interfaces import msg as amb_msg
 
 from .messages import fill, stamp
 from .topics import CLOCK_TOPIC, command_topic
-
-TRUE_STATE_NAMES = ["theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]", "current_1[A]", "current_2[A]"]
 
 
 def sensor_messages(k: int, dt: float, truth, reading: BeamReading, clock: bool = True):
@@ -27,7 +28,7 @@ def sensor_messages(k: int, dt: float, truth, reading: BeamReading, clock: bool 
     yield "angle", fill(amb_msg.Angle(angle=array("d", (reading.theta,))), k, dt)
     yield "voltage", fill(amb_msg.CoilVoltage(voltage=array("d", reading.voltages)), k, dt)
     yield "flux_density", fill(amb_msg.FluxDensity(flux_density=array("d", reading.flux_densities)), k, dt)
-    yield "sim/true_state", fill(amb_msg.TrueState(state_names=TRUE_STATE_NAMES, state=array("d", truth)), k, dt)
+    yield "sim/true_state", fill(amb_msg.TrueState(state_names=list(TRUE_STATE_NAMES), state=array("d", truth)), k, dt)
     if clock:
         yield CLOCK_TOPIC, Clock(clock=stamp(k, dt))
 
@@ -39,10 +40,24 @@ def estimate_message(k: int, dt: float, estimator: str, state_names, est) -> amb
         innovation=np.asarray(est.innovation, dtype=float).tolist(), nis=float(est.nis)), k, dt)
 
 
+@dataclass(frozen=True)
+class CommandSpec:
+    """What carries the amplifier command of a scenario: topic (relative name), message class, array field."""
+    topic: str
+    msg_class: type
+    field: str
+
+
+@lru_cache(maxsize=None)
+def command_spec(amplifier: AmplifierMode) -> CommandSpec:
+    name, type_name = command_topic(amplifier)
+    return CommandSpec(name, getattr(amb_msg, type_name), "voltage" if amplifier is AmplifierMode.VOLTAGE else "current")
+
+
 def command_field(amplifier: AmplifierMode) -> str:
-    return "voltage" if amplifier is AmplifierMode.VOLTAGE else "current"
+    return command_spec(amplifier).field
 
 
 def command_message(amplifier: AmplifierMode, k: int, dt: float, u) -> tuple[str, object]:
-    name, type_name = command_topic(amplifier)
-    return name, fill(getattr(amb_msg, type_name)(**{command_field(amplifier): [float(v) for v in u]}), k, dt)
+    spec = command_spec(amplifier)
+    return spec.topic, fill(spec.msg_class(**{spec.field: [float(v) for v in u]}), k, dt)

@@ -1,4 +1,8 @@
-"""Base of the AMB HIL nodes: scenario parameter, topic names, counters on /diagnostics."""
+"""Base of the AMB HIL graph nodes: the scenario, topic names, the amplifier command of the
+scenario, answers to re-published samples, counters on /diagnostics, scheduling, shutdown.
+
+Parameters of every graph node: scenario (YAML path), topic_namespace (/amb),
+realtime_priority (SCHED_FIFO priority of every thread of the process, 0 = ordinary)."""
 from __future__ import annotations
 
 import time
@@ -9,15 +13,19 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 
 from amb_core.beam.design import design_beam
+from amb_core.beam.linear import operating_command
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 
+from .beam_messages import command_spec
+from .messages import checked_values
 from .qos import DIAGNOSTICS_QOS
-from .scheduling import make_process_realtime
+from .scheduling import make_process_realtime, realtime_priority_problem
 from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
 
 DIAGNOSTICS_PERIOD_S = 1.0
 ACK_TIMEOUT_S = 2.0
+REPUBLISH_MEMORY = 8     # samples whose answers are kept for re-published samples
 
 
 class GraphNode(Node):
@@ -36,10 +44,14 @@ class GraphNode(Node):
         self.last_problem = ""
         self.exit_code: int | None = None
         self.realtime_priority = int(self.declare_parameter("realtime_priority", 0).value)
-        if not 0 <= self.realtime_priority <= 99:
-            raise ConfigError("<ros parameters>", f"{name}.realtime_priority",
-                              f"must be 0 (ordinary scheduling) or a SCHED_FIFO priority 1-99, got {self.realtime_priority}")
+        problem = realtime_priority_problem(self.realtime_priority)
+        if problem:
+            raise ConfigError("<ros parameters>", f"{name}.realtime_priority", problem)
         self.scheduling = "ordinary"
+        self.realtime = False
+        self.command = command_spec(self.scenario.amplifier)
+        self.safe_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
+        self._answers: dict[int, object] = {}
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
 
@@ -49,6 +61,24 @@ class GraphNode(Node):
     def reject(self, what: str, reason: str) -> None:
         self.counts[f"rejected {what}"] += 1
         self.last_problem = reason
+
+    def command_values(self, msg) -> list[float]:
+        """The two coil values of a command message, checked (raises Rejected)."""
+        return checked_values(getattr(msg, self.command.field), 2, "command")
+
+    def remember_answer(self, k: int, msg) -> None:
+        """Keep what this node sent for sample k, for a plant that publishes k again."""
+        self._answers[k] = msg
+        self._answers.pop(k - REPUBLISH_MEMORY, None)
+
+    def answer_again(self, k: int, publisher, counter: str) -> bool:
+        """Publish again what was sent for sample k (a re-published sample), if it is remembered."""
+        msg = self._answers.get(k)
+        if msg is None:
+            return False
+        self.counts[counter] += 1
+        publisher.publish(msg)
+        return True
 
     def diagnostic_values(self) -> dict[str, str]:
         return {}
@@ -82,6 +112,7 @@ class GraphNode(Node):
             self.scheduling = f"ordinary ({refused})"
         else:
             self.scheduling = f"SCHED_FIFO {self.realtime_priority}"
+            self.realtime = True
 
     def drain(self, executor) -> None:
         """Called once after the main loop ends, before close(): wait until every reliable

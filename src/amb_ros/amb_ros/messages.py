@@ -7,15 +7,23 @@ import math
 from builtin_interfaces.msg import Time
 
 
+FRAME_ID = "beam"
+
+
+def stamp_ns(step: int, sample_time: float) -> int:
+    """Plant time of sample `step` (k Ts) in integer nanoseconds."""
+    return int(round(step * sample_time * 1e9))
+
+
 def stamp(step: int, sample_time: float) -> Time:
-    """Plant time of sample `step` (k Ts), exact in integer nanoseconds."""
-    ns = int(round(step * sample_time * 1e9))
+    """Plant time of sample `step` as a message time, exact in integer nanoseconds."""
+    ns = stamp_ns(step, sample_time)
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def fill(msg, step: int, sample_time: float, frame: str = "beam"):
+def fill(msg, step: int, sample_time: float):
     msg.header.stamp = stamp(step, sample_time)
-    msg.header.frame_id = frame
+    msg.header.frame_id = FRAME_ID
     msg.step = step
     return msg
 

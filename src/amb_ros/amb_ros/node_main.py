@@ -14,9 +14,8 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from amb_core.config import ConfigError
+from amb_core.config import EXIT_CONFIG, ConfigError
 
-EXIT_CONFIG = 2
 
 
 def run_node(node_class, argv=None) -> int:

@@ -14,6 +14,20 @@ import os
 PR_SET_TIMERSLACK = 29   # prctl(2)
 
 
+def realtime_priority_problem(priority: int) -> str:
+    """Why `priority` is not a valid realtime_priority ('' if it is)."""
+    if 0 <= priority <= 99:
+        return ""
+    return f"must be 0 (ordinary scheduling) or a SCHED_FIFO priority 1-99, got {priority}"
+
+
+def tick_spin_problem(tick_spin: float, rate_hz: float) -> str:
+    """Why `tick_spin` [s] is not a valid poll time before each tick at rate_hz ('' if it is)."""
+    if 0.0 <= tick_spin < 1.0 / rate_hz:
+        return ""
+    return f"must be at least 0 and shorter than the period 1/rate_hz, got {tick_spin}"
+
+
 def _threads() -> list[int]:
     return [int(t) for t in os.listdir("/proc/self/task")]
 

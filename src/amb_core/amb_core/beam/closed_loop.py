@@ -91,7 +91,7 @@ def run_beam(scenario: BeamScenario, estimator_name: str, design: BeamDesign | N
         rec["x"][k], rec["i"][k], rec["b"][k], rec["v"][k] = plant.state, s.currents, s.flux_densities, s.voltages
         rec["y"][k], rec["xh"][k], rec["u"][k], rec["r"][k] = y, est.state, u, controller.reference
         if on_sample is not None:
-            on_sample(k, [*plant.state, *s.currents], reading, est, u)
+            on_sample(k, plant.true_state(), reading, est, u)
         plant.step(u)
         u_prev = u
         if progress is not None:

@@ -72,6 +72,7 @@ def input_scale(rig: BeamRig, configuration: str) -> float:
 class ClosedLoopCheck:
     name: str
     eigenvalues: np.ndarray   # continuous or continuous-equivalent [1/s]
+    with_estimator: bool = True   # the loop as it runs (False: true-state feedback, for comparison)
 
     @property
     def max_real(self) -> float:
@@ -161,7 +162,8 @@ def closed_loop_checks(d: BeamDesign) -> list[ClosedLoopCheck]:
         amp = amplifier_of(c).value
         if not saturating:
             checks.append(ClosedLoopCheck(f"full plant ({label}, {amp} amplifier), state feedback",
-                                          lin.sorted_eigenvalues(np.linalg.eigvals(Ap - Bp @ d.K @ S))))
+                                          lin.sorted_eigenvalues(np.linalg.eigvals(Ap - Bp @ d.K @ S)),
+                                          with_estimator=False))
         loop = lin.output_feedback_loop(Ap, Bp, Cp, m.A, m.B, m.C, d.K, d.L)
         checks.append(ClosedLoopCheck(f"full plant ({label}, {amp} amplifier), with estimator",
                                       lin.sorted_eigenvalues(np.linalg.eigvals(loop))))

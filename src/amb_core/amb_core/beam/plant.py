@@ -13,6 +13,10 @@ from .models import FLUX_STATE_NAMES, AngleStateModel, FluxStateModel, pole_flux
 from .rig import BeamRig
 
 
+# the plant's ground truth as recorded: its state, then the true coil currents
+TRUE_STATE_NAMES = (*FLUX_STATE_NAMES, "current_1[A]", "current_2[A]")
+
+
 @dataclass(frozen=True)
 class BeamSample:
     """What the sensors and amplifiers of the rig report at one sample instant."""
@@ -108,6 +112,10 @@ class BeamPlant:
                           n * (phi2 - phi_start[1]) / self.sample_time + r * i2)
         self._currents = (i1, i2)
         self.state = [x[0], x[1], phi1, phi2]
+
+    def true_state(self) -> list[float]:
+        """Ground truth in the order of TRUE_STATE_NAMES."""
+        return [*self.state, *self._currents]
 
     def sample(self) -> BeamSample:
         s = self.rig.magnet.pole_area

@@ -45,12 +45,24 @@ class BeamScenario:
         dt = self.setup.sample_time
         return {int(np.ceil(s.time / dt - 0.5)): s.angle for s in self.reference_steps}
 
+    def require_estimator(self, name: str, how: str) -> None:
+        """ConfigError unless the scenario lists estimator `name` (`how`: where the name came from)."""
+        if name not in self.estimators:
+            raise ConfigError(self.source, "estimators", f"{how} {name} is not listed in this scenario")
+
     def reference_series(self, samples: int) -> np.ndarray:
         """The angle reference of samples 0..samples-1 (0 until the first step)."""
         out = np.zeros(samples)
         for k, angle in sorted(self.reference_changes().items()):
             out[k:] = angle
         return out
+
+
+def latest_change(changes: dict[int, float], first: int, last: int) -> float | None:
+    """The reference that the changes of samples first..last leave in force, or None if none of
+    them changes it (a loop that skips samples still applies the last change it skipped)."""
+    hits = [k for k in changes if first <= k <= last]
+    return changes[max(hits)] if hits else None
 
 
 def load_beam_scenario(path: str | Path) -> BeamScenario:

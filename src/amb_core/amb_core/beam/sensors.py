@@ -23,8 +23,12 @@ class BeamReading:
     voltages: tuple[float, float]
 
     def measurement(self, outputs: int) -> np.ndarray:
-        """Estimator measurement vector y = (theta[, i1, i2])."""
-        return np.array([self.theta, *self.currents][:outputs])
+        return measurement_vector(self.theta, self.currents, outputs)
+
+
+def measurement_vector(theta: float, currents, outputs: int) -> np.ndarray:
+    """Estimator measurement vector y = (theta[, i1, i2]): the first `outputs` of them."""
+    return np.array([theta, *currents][:outputs])
 
 
 def sensor_noise_std(design: BeamDesign) -> tuple[float, float]:
