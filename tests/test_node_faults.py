@@ -73,6 +73,18 @@ def test_estimator_rejects_nan_and_wrong_length_and_estimates_good_data(ros_node
         current.publish(stamped(amb_msg.CoilCurrent(current=[2.0, 2.0]), 0))
         assert spin_until(ros_node, lambda: len(estimates) == 1)
         assert estimates[0].step == 0 and all(math.isfinite(v) for v in estimates[0].state)
+        # the command of sample 0, then sample 1: estimated; the same command again is dropped
+        sc = load_beam_scenario(SCENARIO)
+        bias = [float(v) for v in operating_command(sc.rig, sc.amplifier)]
+        command = ros_node.create_publisher(amb_msg.VoltageCommand, f"{ns}/voltage_command", GRAPH_QOS)
+        assert spin_until(ros_node, lambda: command.get_subscription_count())
+        command.publish(stamped(amb_msg.VoltageCommand(voltage=bias), 0))
+        angle.publish(stamped(amb_msg.Angle(angle=[1e-3]), 1))
+        current.publish(stamped(amb_msg.CoilCurrent(current=[2.0, 2.0]), 1))
+        assert spin_until(ros_node, lambda: len(estimates) == 2) and estimates[1].step == 1
+        command.publish(stamped(amb_msg.VoltageCommand(voltage=bias), 0))
+        assert spin_until(ros_node, lambda: int(diag.get("stale or duplicate commands", 0)) == 1)
+        assert len(estimates) == 2
     finally:
         proc.terminate()
         assert proc.wait(timeout=20) == 0

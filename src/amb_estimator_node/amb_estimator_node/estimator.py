@@ -9,7 +9,9 @@ the messages in. Free-running predicts with the command of k-1 if it came before
 of k, else with the newest one it has (the plant applied that one too; the bias command before
 the first). The arithmetic is the offline `step`'s, in the same order: a lockstep graph run
 equals `amb-hil sim`.
-The same sensor sample again (a plant re-publication) gets the estimate already computed for it.
+The same sensor sample again (a plant re-publication) gets the estimate already computed for it;
+a command no newer than the one last predicted with is counted and dropped (a re-sent
+command, or one that came too late in free-running, never replaces a newer one).
 Malformed messages (wrong length, NaN/Inf, a step from the past that was never estimated) are
 rejected and counted on /diagnostics; they never reach the filter.
 
@@ -42,6 +44,7 @@ class EstimatorNode(GraphNode):
         self.angles: dict[int, float] = {}
         self.currents: dict[int, list[float]] = {}
         self.commands: dict[int, list[float]] = {}
+        self.last_command_step = -1     # step of the command the filter last predicted with
         self.pub = self.create_publisher(amb_msg.StateEstimate, self.topic("state_estimate"), GRAPH_QOS)
         self.create_subscription(amb_msg.Angle, self.topic("angle"), self.on_angle, GRAPH_QOS)
         if self.outputs > 1:
@@ -71,6 +74,9 @@ class EstimatorNode(GraphNode):
         self.accept(self.currents, msg, lambda: checked_values(msg.current, 2, "current"), "current", True)
 
     def on_command(self, msg) -> None:
+        if msg.step <= self.last_command_step:   # already used, or older than the one used: never stored
+            self.counts["stale or duplicate commands"] += 1
+            return
         self.accept(self.commands, msg, lambda: self.command_values(msg), "command", False)
 
     def sensors_ready(self, k: int) -> bool:
@@ -79,11 +85,14 @@ class EstimatorNode(GraphNode):
     def command_for(self, k: int) -> list[float] | None:
         """The command to predict sample k with, or None while it is not known yet."""
         if not self.free_running:
-            return self.commands.pop(k - 1, None)
+            u = self.commands.pop(k - 1, None)
+            if u is not None:
+                self.last_command_step = k - 1
+            return u
         if k - 1 not in self.commands and not self.sensors_ready(k):
             return None
         for j in sorted(j for j in self.commands if j <= k - 1):
-            self.last_command = self.commands.pop(j)
+            self.last_command, self.last_command_step = self.commands.pop(j), j
         return self.last_command
 
     def process(self) -> None:
