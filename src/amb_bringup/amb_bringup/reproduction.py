@@ -65,6 +65,32 @@ def turns_from_table1(rig_path) -> dict[str, float]:
             "from L": float(np.sqrt(t1["inductance_h"] / l1))}
 
 
+def rig_figures(rig_path) -> list[dict]:
+    """What the rig file gives for Table 1's derived figures and the geometry the text relies on."""
+    rig = load_beam_rig(rig_path)
+    t1 = published()["table1"]
+    ideal = rig.circuit(saturating=False)
+    ki, kx = pair_stiffnesses(ideal, rig.bias_current, rig.nominal_gap)
+    l0, r = rig.nominal_gap, rig.arm_length
+    b_ideal = ideal.flux_density(rig.bias_current, l0)
+    b_sat = rig.circuit(saturating=True).flux_density(rig.bias_current, l0)
+    kc = rig.current_loop_gain
+    return [
+        {"figure": "k_i [N/A], eq. (7), ideal iron", "ours": ki, "table1": t1["current_stiffness_n_per_a"]},
+        {"figure": "k_x [N/m], eq. (7), ideal iron", "ours": kx, "table1": t1["position_stiffness_n_per_m"]},
+        {"figure": "L [H], eq. (10)", "ours": rig.nominal_inductance, "table1": t1["inductance_h"]},
+        {"figure": "K_c = omega_bw L [V/A]", "ours": kc, "table1": None},
+        {"figure": "current-loop pole -(K_c + R)/L [1/s]", "ours": -(kc + rig.coil_resistance) / rig.nominal_inductance,
+         "table1": None},
+        {"figure": "gap left at the stop, l0 - r theta_0 [um]", "ours": (l0 - r * rig.touchdown_angle) * 1e6, "table1": None},
+        {"figure": "gap at the lift-up start, l0 - 0.95 r theta_0 [um]", "ours": (l0 - 0.95 * r * rig.touchdown_angle) * 1e6,
+         "table1": None},
+        {"figure": "B at bias, ideal iron [T]", "ours": b_ideal, "table1": None},
+        {"figure": "B at bias, saturating iron [T]", "ours": b_sat, "table1": None},
+        {"figure": "share of B the iron takes at bias [%]", "ours": 100 * (1 - b_sat / b_ideal), "table1": None},
+    ]
+
+
 # eq. (24) as printed, and our reading: 1% sensor noise on every output, Q scaled by 1/factor
 PRINTED_ESTIMATOR = {"process_std": [1.0, 1.0, 100.0, 100.0], "measurement_std": [0.01, 100.0, 100.0]}
 READ_MEASUREMENT_STD = [0.01, 0.01, 0.01]
@@ -113,15 +139,20 @@ def liftup_comparison() -> list[dict]:
 def main(args) -> int:
     rig = repo_root() / "config" / "rigs" / "beam_saturating.yaml"
     turns = turns_from_table1(rig)
+    figures = rig_figures(rig)
     eig = table2_comparison(rig)
     fit = estimator_weight_fit(rig)
     lift = liftup_comparison()
     if args.json:
-        print(json.dumps({"turns_from_table1": turns, "table2": eig, "estimator_weight_fit": fit,
+        print(json.dumps({"turns_from_table1": turns, "rig_figures": figures, "table2": eig, "estimator_weight_fit": fit,
                           "min_angle_liftup": lift}, indent=2))
         return 0
     print(format_table(["Table 1 figure", "turns N"], [[k, v] for k, v in turns.items()],
                        "Appendix A, Table 1: the turn count each printed figure implies (print: \"N 2.280\")"))
+    print()
+    print(format_table(["figure", "ours (N = 560)", "Table 1"],
+                       [[f["figure"], f["ours"], "" if f["table1"] is None else f["table1"]] for f in figures],
+                       "Table 1 and the rig: derived figures of config/rigs/beam_saturating.yaml"))
     print()
     rows = [[e["setup"], e["part"], complex(*e["paper"]), complex(*e["ours"]), 100 * e["rel_err_real"],
              100 * e["rel_err_imag"]] for e in eig]

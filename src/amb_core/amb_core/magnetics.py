@@ -35,43 +35,47 @@ class SaturatingCircuit:
 
     def __init__(self, magnet: Electromagnet, bh: BHCurve):
         self.magnet, self.bh = magnet, bh
-
-    def _mmf(self, h: float, b: float, gap: float) -> float:
-        """eq. (1): N i = H l_Fe + B 2 l / mu0 (iron path and both air gaps), for H, B >= 0."""
-        return h * self.magnet.iron_length + b * 2.0 * gap / MU0
+        # the mmf of eq. (1) at the start of each segment as (iron part, air part per metre of
+        # gap): the segment search of eq. (3) runs in every RK4 stage, so the constants are kept
+        self._mmf_at_starts = [(seg.h_start * magnet.iron_length, seg.b_start * 2.0 / MU0) for seg in bh.segments]
 
     def _segment_for_mmf(self, mmf_abs: float, gap: float):
         """Segment k whose eq. (3) solution lies in it: the total mmf of eq. (1) grows
         monotonically with B, so compare against the mmf at each segment's start."""
-        segs = self.bh.segments
         k = 0
-        for j in range(1, len(segs)):
-            if mmf_abs >= self._mmf(segs[j].h_start, segs[j].b_start, gap):
+        for j in range(1, len(self._mmf_at_starts)):
+            iron, air_per_gap = self._mmf_at_starts[j]
+            if mmf_abs >= iron + air_per_gap * gap:
                 k = j
             else:
                 break
-        return segs[k]
+        return self.bh.segments[k]
 
-    def flux_density(self, current: float, gap: float) -> float:
-        """eq. (3): B from coil current and air gap."""
-        return self.flux_density_partials(current, gap)[0]
-
-    def flux_density_partials(self, current: float, gap: float) -> tuple[float, float, float]:
-        """(B, dB/di, dB/dl) of eq. (3) on the segment the operating point lies in."""
+    def _flux_density_on_segment(self, current: float, gap: float):
+        """(B, segment, denominator of eq. (3)) for coil current and air gap."""
         m = self.magnet
         mmf = m.turns * current
         sign = -1.0 if mmf < 0.0 else 1.0
         s = self._segment_for_mmf(abs(mmf), gap)
         den = m.iron_length * MU0 + 2.0 * gap * s.b
-        b = sign * MU0 * (m.iron_length * s.a + s.b * abs(mmf)) / den
-        return b, MU0 * s.b * m.turns / den, -2.0 * s.b * b / den
+        return sign * MU0 * (m.iron_length * s.a + s.b * abs(mmf)) / den, s, den
+
+    def flux_density(self, current: float, gap: float) -> float:
+        """eq. (3): B from coil current and air gap."""
+        return self._flux_density_on_segment(current, gap)[0]
+
+    def flux_density_partials(self, current: float, gap: float) -> tuple[float, float, float]:
+        """(B, dB/di, dB/dl) of eq. (3) on the segment the operating point lies in."""
+        b, s, den = self._flux_density_on_segment(current, gap)
+        return b, MU0 * s.b * self.magnet.turns / den, -2.0 * s.b * b / den
 
     def _current(self, phi: float, gap: float, s) -> float:
-        """eq. (13) on segment s: eq. (1) with H from the inverse of eq. (2)."""
+        """eq. (13) on segment s: the mmf of eq. (1), N i = H l_Fe + B 2 l / mu0, with H from the
+        inverse of eq. (2). Written out rather than calling helpers: it runs in every RK4 stage."""
         m = self.magnet
         sign = -1.0 if phi < 0.0 else 1.0
         b_abs = abs(phi) / m.pole_area
-        return sign * self._mmf((b_abs - s.a) / s.b, b_abs, gap) / m.turns
+        return sign * ((b_abs - s.a) / s.b * m.iron_length + b_abs * 2.0 * gap / MU0) / m.turns
 
     def current(self, phi: float, gap: float) -> float:
         """eq. (13): coil current from flux and air gap."""
