@@ -18,6 +18,10 @@ def paper000() -> dict:
     return yaml.safe_load((CONFIG / "reference" / "paper000.yaml").read_text())
 
 
+def paper002() -> dict:
+    return yaml.safe_load((CONFIG / "reference" / "paper002.yaml").read_text())
+
+
 def amb_hil(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
     """Run the CLI in the current (already bootstrapped) environment; whole env passed on."""
     return subprocess.run([sys.executable, "-m", "amb_bringup.cli", *map(str, args)], cwd=cwd or ROOT,

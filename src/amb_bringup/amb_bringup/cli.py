@@ -84,8 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     d = sub.add_parser("design", help="LQ regulator and estimator of a setup: gains and closed-loop eigenvalues")
-    d.add_argument("--rig", required=True, help="rig file, e.g. config/rigs/beam_saturating.yaml")
-    d.add_argument("--setup", required=True, help="setup name in the setups file (current2, current4, voltage)")
+    d.add_argument("--rig", required=True, help="rig file, e.g. config/rigs/beam_saturating.yaml or config/rigs/hb.yaml")
+    d.add_argument("--setup", help="beam rigs: setup name in the setups file (current2, current4, voltage)")
     d.add_argument("--setups", default=None, help="setups file (default: config/setups/beam_lq.yaml)")
     d.add_argument("--json", action="store_true", help="print JSON instead of tables")
     d.set_defaults(func=cmd_design)

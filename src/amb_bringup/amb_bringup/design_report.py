@@ -7,6 +7,7 @@ import numpy as np
 
 from amb_core.beam.design import design_beam, ideal_source_check, load_setup
 from amb_core.beam.rig import load_beam_rig
+from amb_core.config import ConfigError, load_yaml
 
 from .cli_paths import default_setups
 from .tables import format_table
@@ -66,6 +67,11 @@ def print_design(s: dict) -> None:
 
 
 def main(args) -> int:
+    if load_yaml(args.rig).text("kind", choices={"balancing_beam", "pm_biased_bearing"}) == "pm_biased_bearing":
+        from . import bearing_design_report
+        return bearing_design_report.main(args)
+    if not args.setup:
+        raise ConfigError(args.rig, "--setup", "required for a balancing_beam rig: current2, current4 or voltage")
     rig = load_beam_rig(args.rig)
     d = design_beam(rig, load_setup(args.setups or default_setups(), args.setup))
     summary = design_summary(d)
