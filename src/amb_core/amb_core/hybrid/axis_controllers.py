@@ -1,0 +1,219 @@
+"""Discrete position controllers of one bearing axis, paper 002 §III–IV, one call per sample.
+
+Each controller has `reset()` and `update(position, current, flux_density, reference) -> u*`:
+position x [m], coil current i [A], Hall flux density B_meas [T] and position reference [m] at
+sample k in, the converter command u* [V] to hold over that sample out. The gains, already
+discrete (ZOH-equivalent integrals, Tustin PIDT2 derivative, gains placed on the ZOH plant), come
+from `control_design`; nothing is designed here.
+
+Limits: u* is clamped to ±voltage_limit, and the cascades clamp the inner reference (current or
+flux density) to its limit. Anti-windup is clamping (conditional integration) on every
+integrator: an integrator does not advance while the output it feeds is held at a limit and its
+step would push that output further into the limit. Clamping was chosen over back-calculation
+because it needs no tracking time constant to tune and works the same way for the PI, the PIDT2
+and the state-space integral: the integrator simply stops where it was when the limit was
+reached, and moves again as soon as its error would pull the output back. The outer integrator
+of a cascade also holds while the inner loop's voltage is saturated in the same direction: a
+larger inner reference could not be delivered then.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .control_design import (
+    MEASURED_STATES,
+    OBSERVED_STATES,
+    CascadeDesign,
+    DiscretePI,
+    DiscretePIDT2,
+    StateSpaceDesign,
+)
+
+
+def _saturate(value: float, limit: float) -> tuple[float, int]:
+    """(value clamped to ±limit, +1 at the upper limit, -1 at the lower, 0 inside)."""
+    if value > limit:
+        return limit, 1
+    if value < -limit:
+        return -limit, -1
+    return value, 0
+
+
+def _positive_limit(name: str, value: float) -> float:
+    value = float(value)
+    if not value > 0.0:
+        raise ValueError(f"{name} must be positive, got {value!r}")
+    return value
+
+
+class _ClampedIntegrator:
+    """An integral term in the units of the output it adds to: value[k+1] = value[k] + g e[k],
+    g the per-sample gain of the design (ZOH equivalent of 1/s), held by clamping."""
+
+    __slots__ = ("gain_per_sample", "value")
+
+    def __init__(self, gain_per_sample: float):
+        self.gain_per_sample = float(gain_per_sample)
+        self.value = 0.0
+
+    def reset(self) -> None:
+        self.value = 0.0
+
+    def advance(self, error: float, saturation: int) -> None:
+        """`saturation`: the limit (+1, -1, 0) the fed output is at after this sample's clamp."""
+        step = self.gain_per_sample * error
+        if saturation * step > 0.0:   # would drive the output further into the limit it is at
+            return
+        self.value += step
+
+
+class _Biquad:
+    """D(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2), transposed direct form II."""
+
+    __slots__ = ("a1", "a2", "b0", "b1", "b2", "s1", "s2")
+
+    def __init__(self, numerator, denominator):
+        (self.b0, self.b1, self.b2), (_, self.a1, self.a2) = numerator, denominator
+        self.reset()
+
+    def reset(self) -> None:
+        self.s1 = self.s2 = 0.0
+
+    def step(self, e: float) -> float:
+        y = self.b0 * e + self.s1
+        self.s1 = self.b1 * e - self.a1 * y + self.s2
+        self.s2 = self.b2 * e - self.a2 * y
+        return y
+
+
+class _PI:
+    """u = K_p e + I (inner loop)."""
+
+    def __init__(self, gains: DiscretePI):
+        self.proportional = gains.proportional
+        self.integral = _ClampedIntegrator(gains.integral_gain_per_sample)
+
+    def reset(self) -> None:
+        self.integral.reset()
+
+    def unclamped(self, error: float) -> float:
+        return self.proportional * error + self.integral.value
+
+
+class _PIDT2:
+    """Eq. (41) at T_s: K_px e + I + D, D the Tustin derivative filter (outer loop)."""
+
+    def __init__(self, gains: DiscretePIDT2):
+        self.proportional = gains.proportional
+        self.integral = _ClampedIntegrator(gains.integral_gain_per_sample)
+        self.derivative = _Biquad(gains.derivative_numerator, gains.derivative_denominator)
+
+    def reset(self) -> None:
+        self.integral.reset()
+        self.derivative.reset()
+
+    def unclamped(self, error: float) -> float:
+        """This sample's output before clamping; advances the derivative filter by one sample."""
+        return self.proportional * error + self.integral.value + self.derivative.step(error)
+
+
+class _CascadedController:
+    """PIDT2 on the position error -> clamped inner reference -> PI on the inner measurement -> u*."""
+
+    def __init__(self, design: CascadeDesign, inner_reference_limit: float, voltage_limit: float):
+        self.design = design
+        self.inner_reference_limit = _positive_limit("inner reference limit", inner_reference_limit)
+        self.voltage_limit = _positive_limit("voltage limit", voltage_limit)
+        self.outer = _PIDT2(design.discrete_outer)
+        self.inner = _PI(design.discrete_inner)
+
+    def reset(self) -> None:
+        self.outer.reset()
+        self.inner.reset()
+
+    def _inner_measurement(self, current: float, flux_density: float) -> float:
+        raise NotImplementedError
+
+    def update(self, position: float, current: float, flux_density: float, reference: float) -> float:
+        position_error = reference - position
+        inner_reference, reference_saturation = _saturate(self.outer.unclamped(position_error),
+                                                          self.inner_reference_limit)
+        inner_error = inner_reference - self._inner_measurement(current, flux_density)
+        command, voltage_saturation = _saturate(self.inner.unclamped(inner_error), self.voltage_limit)
+        self.inner.integral.advance(inner_error, voltage_saturation)
+        # A positive inner reference asks for a positive voltage, so both limits act in one direction.
+        self.outer.integral.advance(position_error, reference_saturation or voltage_saturation)
+        return command
+
+
+class CascadedCurrentController(_CascadedController):
+    """I-control, Fig. 5: the inner PI (AO) controls the coil current; the current reference is
+    clamped to ±current_limit [A]. The flux density is not used."""
+
+    def __init__(self, design: CascadeDesign, current_limit: float, voltage_limit: float):
+        super().__init__(design, current_limit, voltage_limit)
+
+    def _inner_measurement(self, current: float, flux_density: float) -> float:
+        return current
+
+
+class CascadedFluxDensityController(_CascadedController):
+    """B-control, Fig. 6: the inner PI (SO or AO, as designed) controls the Hall flux density
+    B_meas; its reference is clamped to ±flux_density_limit [T]. The coil current is not used."""
+
+    def __init__(self, design: CascadeDesign, flux_density_limit: float, voltage_limit: float):
+        super().__init__(design, flux_density_limit, voltage_limit)
+
+    def _inner_measurement(self, current: float, flux_density: float) -> float:
+        return flux_density
+
+
+class StateSpaceController:
+    """Integral state-space control with reduced observer, Fig. 8: u* = K_I x_I - K_0 x̂ (eq. 50),
+    x̂ = (x, v̂, B_x, û) with (x, B_x) from the measurements (eq. 52d) and (v̂, û) from the discrete
+    reduced observer (eq. 57). Any gain set: funnel, Butterworth or LQR.
+
+    The observer is fed the clamped u*, the command the converter really receives. It starts with
+    x̂2 = 0 (shaft at rest, no voltage) at the first sample after `reset()`. The coil current is
+    not used. Eq. (57) has no force input, so a constant external force biases v̂ and û; the
+    integral state removes the resulting position error.
+    """
+
+    def __init__(self, design: StateSpaceDesign, voltage_limit: float):
+        self.design = design
+        self.voltage_limit = _positive_limit("voltage limit", voltage_limit)
+        feedback, observer = design.feedback.discrete, design.observer.discrete
+        self.state_gain = np.array(feedback.state_gain)
+        self.integral = _ClampedIntegrator(design.feedback.integral_gain_per_sample)
+        self.measurement_to_x1 = np.array(observer.measurement_to_x1)
+        self.observer_gain = np.array(observer.gain)
+        self.error_matrix = np.array(observer.error_matrix)
+        self.measured_state_matrix = np.array(observer.measured_state_matrix)
+        self.command_vector = np.array(observer.command_vector)
+        self._measured, self._observed = list(MEASURED_STATES), list(OBSERVED_STATES)
+        self._state = np.zeros(4)
+        self.reset()
+
+    def reset(self) -> None:
+        self.integral.reset()
+        self._observer_state = None     # x̄2; set at the first sample so that x̂2 starts at zero
+        self._state[:] = 0.0
+
+    @property
+    def state_estimate(self) -> np.ndarray:
+        """x̂ = (x, v̂, B_x, û) used at the last sample."""
+        return self._state.copy()
+
+    def update(self, position: float, current: float, flux_density: float, reference: float) -> float:
+        x1 = self.measurement_to_x1 @ (position, flux_density)
+        if self._observer_state is None:
+            self._observer_state = -self.observer_gain @ x1
+        x2_hat = self._observer_state + self.observer_gain @ x1
+        self._state[self._measured] = x1
+        self._state[self._observed] = x2_hat
+        command, saturation = _saturate(self.integral.value - float(self.state_gain @ self._state),
+                                        self.voltage_limit)
+        self._observer_state = (self.error_matrix @ self._observer_state + self.measured_state_matrix @ x1
+                                + self.command_vector * command)
+        self.integral.advance(reference - position, saturation)
+        return command
