@@ -54,3 +54,22 @@ def to_plain(m):
     if isinstance(m, bytes) and len(m) == 1:  # a 'byte' field
         return m[0]
     return m
+
+
+def short_bearing_scenario(tmp_path, name: str, duration: float, step_time: float, disturbance_time: float,
+                           edit=None) -> Path:
+    """A copy of the bearing scenario config/scenarios/<name>.yaml, shortened, with absolute
+    paths; `edit(doc)` may change it further."""
+    src = CONFIG / "scenarios" / f"{name}.yaml"
+    doc = yaml.safe_load(src.read_text())
+    doc["setups"] = str((src.parent / doc["setups"]).resolve())
+    for entry in doc["axes"].values():
+        entry["rig"] = str((src.parent / entry["rig"]).resolve())
+    doc["duration"] = duration
+    doc["test"]["reference_step"]["time"] = step_time
+    doc["test"]["disturbance_step"]["time"] = disturbance_time
+    if edit is not None:
+        edit(doc)
+    out = tmp_path / f"{name}_short.yaml"
+    out.write_text(yaml.safe_dump(doc))
+    return out

@@ -22,6 +22,7 @@ radial:
   coil_resistance: 0.26      # R_Cu [ohm], taken as the HB's
   eddy_time_constant: 1.0e-4 # [s], as the HB
   touchdown_clearance: 0.25e-3
+  hall_sensors: true
 
 axial:
   air_gap: 0.5e-3            # delta_a [m]
@@ -35,6 +36,7 @@ axial:
   # Thrust bearings suffer most from eddy currents (paper 002 §V); solid disc: a longer lag.
   eddy_time_constant: 3.0e-4 # [s]
   touchdown_clearance: 0.25e-3
+  hall_sensors: true
 
 converter:
   delay: 47.0e-6

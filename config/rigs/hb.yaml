@@ -24,6 +24,7 @@ radial:
   # first-order time constant. Not given in the paper; 0 turns the lag off.
   eddy_time_constant: 1.0e-4 # [s]
   touchdown_clearance: 0.25e-3   # retainer bearing: the shaft stops at +-clearance [m]
+  hall_sensors: true         # Hall sensors in the gaps of poles 1 and 2 of each axis
 
 converter:                   # voltage source converter (VSC), Fig. 5
   delay: 47.0e-6             # T_t = T_VSC [s]

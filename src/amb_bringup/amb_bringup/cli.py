@@ -26,6 +26,11 @@ def cmd_sim(args) -> int:
     return sim_report.main(args)
 
 
+def cmd_compare(args) -> int:
+    from . import bearing_report
+    return bearing_report.compare_main(args)
+
+
 def cmd_demo(args) -> int:
     from . import graph_run
     args.scenario = str(scenario_file(DEMO_SCENARIO))
@@ -97,6 +102,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="record the run to this .mcap, as `run` does (one per estimator: <stem>_<estimator>.mcap)")
     s.add_argument("--json", action="store_true", help="print JSON instead of tables")
     s.set_defaults(func=cmd_sim)
+
+    c = sub.add_parser("compare", help="paper 002 §V: every controller of a bearing scenario's `compare` list on each "
+                                       "of its axes; metrics table, plots like Figs. 7, 9-12")
+    c.add_argument("scenario", help="bearing scenario, e.g. config/scenarios/hb_x_paper_test.yaml")
+    c.add_argument("--controller", action="append", help="compare only this controller (repeatable)")
+    c.add_argument("--plot-dir", help="write one PNG per paper figure into this directory")
+    c.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    c.set_defaults(func=cmd_compare)
 
     g = sub.add_parser("run", help="run a scenario as a ROS 2 node graph, recorded to MCAP; metrics from the bag")
     add_graph_options(g)

@@ -15,6 +15,7 @@ from amb_core.design import kalman_estimator
 from amb_core.magnetics import IdealIronCircuit, inductance, pair_stiffnesses
 from amb_core.beam.rig import load_beam_rig
 from amb_core.beam.scenario import load_beam_scenario
+from amb_core.hybrid.rig import load_bearing_rig
 
 from .cli_paths import default_setups, repo_root, scenario_file
 from .tables import format_table
@@ -24,8 +25,8 @@ from .tables import format_table
 LIFTUP_SCENARIOS = {"current2": ("beam_current2_ideal_source", "beam_current2"), "current4": ("beam_current4",)}
 
 
-def published() -> dict:
-    return yaml.safe_load((repo_root() / "config" / "reference" / "paper000.yaml").read_text())
+def published(paper: str = "paper000") -> dict:
+    return yaml.safe_load((repo_root() / "config" / "reference" / f"{paper}.yaml").read_text())
 
 
 def eigen_rows(ours, theirs):
@@ -136,8 +137,32 @@ def liftup_comparison() -> list[dict]:
     return out
 
 
+def bearing_linearisation() -> list[dict]:
+    """Paper 002 Tables I and II beside our hb.yaml / cb.yaml circuits."""
+    ref = published("paper002")
+    rigs = {name: load_bearing_rig(repo_root() / "config" / "rigs" / f"{name}.yaml") for name in ("hb", "cb")}
+    out = []
+    for key, table in ref["table2"].items():
+        rig, axis_name = key.split(".")
+        axis = rigs[rig].axis(axis_name)
+        d = axis.design_model()
+        for figure, paper in table.items():
+            out.append({"axis": key, "figure": figure, "paper": paper, "ours": getattr(d, figure)})
+        if key in ref["table1_bias_flux_density"]:
+            out.append({"axis": key, "figure": "B_v", "paper": ref["table1_bias_flux_density"][key],
+                        "ours": axis.magnetics.bias_flux_density})
+    fig5 = ref["fig5"]
+    hb = rigs["hb"].axis("x").design_model()
+    for figure in ("k_i", "inductance"):
+        out.append({"axis": "hb.x (Fig. 5)", "figure": figure, "paper": fig5[figure], "ours": getattr(hb, figure)})
+    for row in out:
+        row["rel_err"] = row["ours"] / row["paper"] - 1.0
+    return out
+
+
 def main(args) -> int:
     rig = repo_root() / "config" / "rigs" / "beam_saturating.yaml"
+    bearing = bearing_linearisation()
     turns = turns_from_table1(rig)
     figures = rig_figures(rig)
     eig = table2_comparison(rig)
@@ -145,7 +170,8 @@ def main(args) -> int:
     lift = liftup_comparison()
     if args.json:
         print(json.dumps({"turns_from_table1": turns, "rig_figures": figures, "table2": eig, "estimator_weight_fit": fit,
-                          "min_angle_liftup": lift}, indent=2))
+                          "min_angle_liftup": lift,
+                          "paper002_linearisation": bearing}, indent=2))
         return 0
     print(format_table(["Table 1 figure", "turns N"], [[k, v] for k, v in turns.items()],
                        "Appendix A, Table 1: the turn count each printed figure implies (print: \"N 2.280\")"))
@@ -166,4 +192,7 @@ def main(args) -> int:
     rows = [[x["setup"], x["scenario"], x["estimator"], x["paper_mrad"], x["ours_mrad"], x["stable"]] for x in lift]
     print(format_table(["setup", "scenario", "estimator", "paper [mrad]", "ours [mrad]", "stable"], rows,
                        "\n§4.1: minimum angle during the lift-up from 0.95 theta_0"))
+    rows = [[b["axis"], b["figure"], b["paper"], b["ours"], 100 * b["rel_err"]] for b in bearing]
+    print(format_table(["axis", "figure", "paper", "ours", "err [%]"], rows,
+                       "\nPaper 002, Tables I and II and Fig. 5: linearisation of hb.yaml and cb.yaml (SI units)"))
     return 0

@@ -7,10 +7,9 @@ import numpy as np
 
 from ..amplifier import SATURATED_SLOPE
 from ..bh_curve import MU0
+from ..step_response import SETTLING_BAND, overshoot_pct, settling_time, tail
 from .closed_loop import BeamRun
 
-SETTLING_BAND = 0.02      # settling: within 2% of the step size around the final value
-FINAL_WINDOW = 0.1        # final value: mean over the last 10% of a test phase
 DEEP_SATURATION_MU_R = 100.0   # iron counts as saturated where its differential mu_r = b_k/mu0 is below this
 
 
@@ -34,20 +33,6 @@ class BeamMetrics:
         return asdict(self)
 
 
-def _settling_time(t, y, final, band) -> float:
-    outside = np.nonzero(np.abs(y - final) > band)[0]
-    if outside.size == 0:
-        return 0.0
-    if outside[-1] == len(y) - 1:
-        return float("nan")
-    return float(t[outside[-1] + 1] - t[0])
-
-
-def _tail(a: np.ndarray) -> np.ndarray:
-    """The last FINAL_WINDOW share of a series (at least one sample)."""
-    return a[-max(1, int(FINAL_WINDOW * len(a))):]
-
-
 def beam_metrics(run: BeamRun) -> BeamMetrics:
     sc, t = run.scenario, run.time
     theta = run.true_state[:, 0]
@@ -55,8 +40,8 @@ def beam_metrics(run: BeamRun) -> BeamMetrics:
     step_time = sc.reference_steps[0].time if sc.reference_steps else sc.duration
     completed = not run.failure and len(t) == sc.steps + 1
     lift = t < step_time
-    lift_final = float(np.mean(_tail(theta[lift]))) if lift.any() else np.nan
-    liftup_settling = _settling_time(t[lift], theta[lift], lift_final, SETTLING_BAND * abs(sc.initial_angle))
+    lift_final = float(np.mean(tail(theta[lift]))) if lift.any() else np.nan
+    liftup_settling = settling_time(t[lift], theta[lift], lift_final, SETTLING_BAND * abs(sc.initial_angle))
 
     overshoot = settling = final_error = float("nan")
     if sc.reference_steps and completed:
@@ -64,18 +49,17 @@ def beam_metrics(run: BeamRun) -> BeamMetrics:
         end = sc.reference_steps[1].time if len(sc.reference_steps) > 1 else sc.duration
         w = (t >= first.time) & (t < end)
         size = first.angle - lift_final
-        final = float(np.mean(_tail(theta[w])))
-        excursion = (theta[w] - final) * np.sign(size)
-        overshoot = float(max(0.0, excursion.max()) / abs(size) * 100.0)
-        settling = _settling_time(t[w], theta[w], final, SETTLING_BAND * abs(size))
+        final = float(np.mean(tail(theta[w])))
+        overshoot = overshoot_pct(theta[w], final, size)
+        settling = settling_time(t[w], theta[w], final, SETTLING_BAND * abs(size))
         final_error = (final - first.angle) * 1e3
 
     deep = [s.b_start for s in sc.rig.bh.segments if s.b < DEEP_SATURATION_MU_R * MU0]
     saturated = np.any(np.abs(run.flux_density) >= (deep[0] if deep else np.inf), axis=1)
     limited = np.any(np.abs(run.voltage) >= (1.0 - SATURATED_SLOPE) * sc.rig.dc_link_voltage, axis=1)
     err = run.estimate - run.true_design_state
-    on_stop = np.abs(_tail(theta)) >= sc.rig.touchdown_angle * (1 - 1e-9)
-    stable = completed and not on_stop.any() and bool(np.all(np.abs(_tail(theta) - run.reference[-1])
+    on_stop = np.abs(tail(theta)) >= sc.rig.touchdown_angle * (1 - 1e-9)
+    stable = completed and not on_stop.any() and bool(np.all(np.abs(tail(theta) - run.reference[-1])
                                                              < 0.25 * sc.rig.touchdown_angle))
     return BeamMetrics(
         estimator=run.estimator, completed=completed, stable=stable,

@@ -40,6 +40,7 @@ class BearingAxis:
     magnetics: RadialAxisMagnetics | AxialAxisMagnetics
     drive: AxisDrive
     converter: Converter
+    hall_sensors: bool          # Hall sensors in the gaps of this axis's poles (B_meas available)
 
     def design_model(self) -> AxisDesignModel:
         """The linear model of Figs. 5, 6 and eq. (47) from this axis's circuit (Table II)."""
@@ -101,14 +102,15 @@ def load_bearing_rig(path: str | Path) -> BearingRig:
         leakage=_leakage(rad), iron_reluctance=rad.number("iron_reluctance", nonnegative=True),
         coils_in_series=_coils(rad))
     radial_drive = _drive(rad, "reduced_mass")
-    axes = [BearingAxis(f"{name}.{a}", radial, radial_drive, converter) for a in ("x", "y")]
+    radial_hall = rad.boolean("hall_sensors")
+    axes = [BearingAxis(f"{name}.{a}", radial, radial_drive, converter, radial_hall) for a in ("x", "y")]
     if bearing == "combined":
         ax = top.section("axial")
         axial = AxialAxisMagnetics(
             air_gap=ax.number("air_gap", positive=True), disc_area=ax.number("disc_area", positive=True),
             pm_flux=pm_flux, turns=ax.number("turns", positive=True), leakage=_leakage(ax),
             iron_reluctance=ax.number("iron_reluctance", nonnegative=True), coils_in_series=_coils(ax))
-        axes.append(BearingAxis(f"{name}.z", axial, _drive(ax, "mass"), converter))
+        axes.append(BearingAxis(f"{name}.z", axial, _drive(ax, "mass"), converter, ax.boolean("hall_sensors")))
     elif top.has("axial"):
         raise top.error("axial", "a hybrid_radial bearing has no thrust axis; use bearing: combined")
     return BearingRig(name=name, bearing=bearing, axes=tuple(axes), source=str(path))

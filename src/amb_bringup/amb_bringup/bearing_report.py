@@ -1,0 +1,86 @@
+"""`amb-hil sim` and `amb-hil compare` for bearing scenarios (paper 002): offline runs of each
+axis, the §V metrics table, and plots like the paper's Figs. 7 and 9-12."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from amb_core.config import ConfigError
+from amb_core.hybrid.closed_loop import AxisRun, run_axis
+from amb_core.hybrid.metrics import HIGH_FREQUENCY_HZ, AxisMetrics, axis_metrics
+from amb_core.hybrid.scenario import BearingScenario, load_bearing_scenario
+
+from .sim_report import Progress
+from .tables import format_table
+
+METRIC_COLUMNS = [
+    ("axis", "axis"), ("controller", "controller"), ("stable", "stable"), ("step_overshoot_pct", "overshoot [%]"),
+    ("step_settling_ms", "settle 2% [ms]"), ("steady_state_error_um", "ss err [um]"),
+    ("disturbance_peak_um", "dist peak [um]"), ("disturbance_settling_ms", "dist settle [ms]"),
+    ("rms_voltage_v", "rms u* [V]"), ("peak_voltage_v", "peak u* [V]"),
+    ("high_frequency_voltage_pct", f"u* > {HIGH_FREQUENCY_HZ / 1e3:g} kHz [%]"),
+]
+
+
+def metrics_of(scenario: BearingScenario, index: int, run: AxisRun) -> AxisMetrics:
+    return axis_metrics(run, scenario.test, scenario.duration, scenario.axes[index].axis.drive.touchdown_clearance)
+
+
+def run_each(scenario: BearingScenario, controllers: list[str] | None):
+    """(index, run) for each axis: with its configured controller, or with each of `controllers`."""
+    out = []
+    for index, entry in enumerate(scenario.axes):
+        for name in controllers or [entry.controller.name]:
+            progress = Progress(f"{entry.key} / {name}")
+            n = scenario.steps + 1
+            out.append((index, run_axis(scenario, index, scenario.setups[name],
+                                        on_sample=lambda k, *_: progress(k + 1, n))))
+            progress.close()
+    return out
+
+
+def print_metrics(scenario: BearingScenario, metrics: list[AxisMetrics], title: str) -> None:
+    print(f"\nscenario {scenario.name}: {title}, Ts = {scenario.sample_time * 1e6:g} us, {scenario.steps} steps, "
+          f"seed {scenario.seed}; step {scenario.test.reference * 1e6:g} um at {scenario.test.reference_time:g} s, "
+          f"{scenario.test.disturbance_force:g} N at {scenario.test.disturbance_time:g} s")
+    print(format_table([h for _, h in METRIC_COLUMNS], [[m.as_dict()[k] for k, _ in METRIC_COLUMNS] for m in metrics]))
+    for m in metrics:
+        if not m.stable:
+            print(f"UNSTABLE: {m.axis} / {m.controller}: the shaft did not hold the command")
+
+
+def report(args, scenario: BearingScenario, controllers: list[str] | None, title: str) -> int:
+    runs = run_each(scenario, controllers)
+    metrics = [metrics_of(scenario, i, r) for i, r in runs]
+    if args.json:
+        print(json.dumps({"scenario": scenario.name, "file": scenario.source, "sample_time_s": scenario.sample_time,
+                          "runs": [m.as_dict() for m in metrics],
+                          "failures": {f"{r.key}/{r.controller}": r.failure for _, r in runs if r.failure}}, indent=2))
+    else:
+        print_metrics(scenario, metrics, title)
+    plot_to = getattr(args, "plot", None) or getattr(args, "plot_dir", None)
+    if plot_to:
+        from .bearing_plots import plot_comparison, plot_runs
+        written = plot_comparison(scenario, [r for _, r in runs], Path(args.plot_dir)) if getattr(args, "plot_dir", None) \
+            else [plot_runs(scenario, [r for _, r in runs], Path(args.plot))]
+        if not args.json:
+            print("\nplots written: " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def sim_main(args, path: str) -> int:
+    if args.out:
+        raise ConfigError(path, "", "--out is not available for bearing scenarios yet; run records them")
+    return report(args, load_bearing_scenario(path), None, "each axis with its configured controller")
+
+
+def compare_main(args) -> int:
+    scenario = load_bearing_scenario(args.scenario)
+    names = args.controller or list(scenario.compare)
+    if not names:
+        raise ConfigError(args.scenario, "compare", "lists no controllers; add `compare: [...]` or pass --controller")
+    for name in names:
+        if name not in scenario.setups:
+            raise ConfigError(args.scenario, "compare", f"unknown controller {name!r}; the setups file has "
+                                                        f"{', '.join(scenario.setups)}")
+    return report(args, scenario, names, "controllers compared on every axis")

@@ -1,0 +1,119 @@
+"""Controller setups of bearing axes (config/setups/bearing_control.yaml): which of paper 002's
+position controllers, with which design options. A setup is designed per axis, on that axis's
+linear model, at the scenario's sample time; a design the model cannot carry (wrong pole count,
+unstable poles, failed Hautus test) is a config error naming the setup."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..config import ConfigError, Section, load_yaml
+from . import control_design as cd
+from .axis_controllers import CascadedCurrentController, CascadedFluxDensityController, StateSpaceController
+from .linear import AxisDesignModel
+
+OUTER_LOOP_KEYS = {"damping_ratio": "damping_ratio", "reset_time": "reset_time", "filter_time": "filter_time",
+                   "filter_damping": "filter_damping"}
+INNER_OPTIMA = {"amplitude": "AO", "symmetrical": "SO"}
+PLACEMENTS = ("funnel", "butterworth", "lqr", "poles")
+KINDS = ("cascaded_current", "cascaded_flux_density", "state_space")
+
+
+@dataclass(frozen=True)
+class ControllerSetup:
+    name: str
+    kind: str                         # one of KINDS
+    options: dict = field(default_factory=dict)   # design options, validated numbers
+    key: str = ""                     # dotted key of the setup in its file
+    source: str = ""
+
+    @property
+    def needs_flux_density(self) -> bool:
+        """B-control and state-space control feed back the Hall sensors' B_meas."""
+        return self.kind != "cascaded_current"
+
+
+def _outer_options(s: Section) -> dict:
+    out = {key: s.number(name, positive=True) for name, key in OUTER_LOOP_KEYS.items()}
+    out["stiffness_factor"] = s.number("stiffness_factor", positive=True, default=1.0)
+    return out
+
+
+def _load_setup(s: Section, name: str) -> ControllerSetup:
+    kind = s.text("kind", choices=set(KINDS))
+    options: dict = {}
+    if kind == "cascaded_current":
+        options = {**_outer_options(s), "limit": s.number("current_limit", positive=True)}
+    elif kind == "cascaded_flux_density":
+        options = {**_outer_options(s), "limit": s.number("flux_density_limit", positive=True),
+                   "inner_optimum": INNER_OPTIMA[s.text("inner_optimum", choices=set(INNER_OPTIMA))]}
+        if options["inner_optimum"] == "SO":
+            options["a"] = s.number("symmetrical_optimum_a", positive=True, default=3.0)
+            if options["a"] <= 1.0:
+                raise s.error("symmetrical_optimum_a", f"must be > 1, got {options['a']:g}")
+    else:
+        placement = s.text("placement", choices=set(PLACEMENTS))
+        options = {"placement": placement,
+                   "observer_real_part_factor": s.number("observer_real_part_factor", positive=True, default=3.0)}
+        if placement == "funnel":
+            options.update(damping=s.number("damping", positive=True),
+                           dominant_real_part=s.number("dominant_real_part", positive=True),
+                           outer_factor=s.number("outer_factor", positive=True, default=3.0))
+        elif placement == "butterworth":
+            options["radius"] = s.number("radius", positive=True)
+        elif placement == "lqr":
+            options.update(state_weights=tuple(s.numbers("state_weights")),
+                           input_weight=s.number("input_weight", positive=True))
+        else:
+            poles = []
+            for i, entry in enumerate(s.sequence("poles")):
+                if not isinstance(entry, list) or len(entry) != 2:
+                    raise s.error(f"poles[{i}]", "expected [real, imaginary] in 1/s")
+                poles.append(complex(*(Section({"v": v}, s.file, s.key(f"poles[{i}]")).number("v") for v in entry)))
+            options["poles"] = tuple(poles)
+    return ControllerSetup(name, kind, options, s.path, s.file)
+
+
+def load_controller_setups(path: str | Path) -> dict[str, ControllerSetup]:
+    controllers = load_yaml(path).section("controllers")
+    if not controllers.data:
+        raise controllers.error("", "expected at least one controller")
+    return {str(name): _load_setup(controllers.section(name), str(name)) for name in controllers.data}
+
+
+def design_axis_controller(setup: ControllerSetup, model: AxisDesignModel, sample_time: float):
+    """The design of `setup` on `model` at `sample_time` (CascadeDesign or StateSpaceDesign)."""
+    o = setup.options
+    try:
+        if setup.kind in ("cascaded_current", "cascaded_flux_density"):
+            outer = {k: o[k] for k in OUTER_LOOP_KEYS.values()}
+            outer["stiffness"] = o["stiffness_factor"] * model.k_x
+            if setup.kind == "cascaded_current":
+                return cd.current_control_design(model, sample_time, **outer)
+            return cd.flux_density_control_design(model, sample_time, inner_optimum=o["inner_optimum"],
+                                                  a=o.get("a", 3.0), **outer)
+        factor = o["observer_real_part_factor"]
+        placement = o["placement"]
+        if placement == "lqr":
+            feedback = cd.lqr_design(model, sample_time, state_weights=o["state_weights"], input_weight=o["input_weight"])
+        else:
+            if placement == "funnel":
+                poles = cd.funnel_poles(o["damping"], o["dominant_real_part"], o["outer_factor"])
+            elif placement == "butterworth":
+                poles = cd.adjusted_butterworth_poles(o["radius"])
+            else:
+                poles = o["poles"]
+            feedback = cd.pole_placement_design(model, poles, sample_time)
+        return cd.state_space_design(model, sample_time, feedback, factor)
+    except cd.DesignError as exc:
+        raise ConfigError(setup.source, setup.key, f"{exc} (axis {model.name})") from None
+
+
+def make_axis_controller(setup: ControllerSetup, model: AxisDesignModel, sample_time: float):
+    """A runtime controller: update(position, current, flux_density, reference) -> u* [V]."""
+    design = design_axis_controller(setup, model, sample_time)
+    if setup.kind == "cascaded_current":
+        return CascadedCurrentController(design, setup.options["limit"], model.voltage_limit)
+    if setup.kind == "cascaded_flux_density":
+        return CascadedFluxDensityController(design, setup.options["limit"], model.voltage_limit)
+    return StateSpaceController(design, model.voltage_limit)
