@@ -1,5 +1,5 @@
-"""A recorded beam graph run read back from its .mcap into the same `BeamRun` the offline loop
-produces, so `sim` and `run` print the same metrics. Read with mcap_ros2's decoder (a reader
+"""A recorded graph run read back from its .mcap into the same `BeamRun` (beam) or `AxisRun`s
+(bearing rigs) the offline loops produce, so `sim` and `run` print the same metrics. Read with mcap_ros2's decoder (a reader
 independent of the recorder); re-published samples appear once, keyed by `step`."""
 from __future__ import annotations
 
@@ -14,8 +14,11 @@ from amb_core.beam.design import BeamDesign
 from amb_core.beam.scenario import BeamScenario
 from amb_core.beam.plant import FLUX_STATE_NAMES
 from amb_core.beam.sensors import measurement_vector
+from amb_core.hybrid.closed_loop import AxisRun
+from amb_core.hybrid.plant import STATE_NAMES as AXIS_STATE_NAMES
+from amb_core.hybrid.scenario import BearingScenario
 from amb_ros.beam_messages import command_spec
-from amb_ros.topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, ESTIMATE_TOPIC, SENSOR_TOPICS, full_name
+from amb_ros.topics import BEARING_SENSOR_TOPICS, DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, ESTIMATE_TOPIC, SENSOR_TOPICS, full_name
 
 PLANT_STATES = len(FLUX_STATE_NAMES)   # /sim/true_state: the plant state, then the coil currents (TRUE_STATE_NAMES)
 
@@ -72,3 +75,36 @@ def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
                    np.array([data["voltage"][k].voltage for k in steps]), measured,
                    by_step(data["state_estimate"], "state", design.model.A.shape[0]),
                    by_step(commands, field, 2), reference, failure)
+
+
+def bag_to_axis_runs(path, scenario: BearingScenario, namespace: str = DEFAULT_NAMESPACE,
+                     failure: str = "") -> list[AxisRun]:
+    """One AxisRun per axis of a bearing scenario (axis i is entry i of every array)."""
+    topics = {k: full_name(namespace, k) for k in (*BEARING_SENSOR_TOPICS, "voltage_command")}
+    data = read_by_step(path, topics)
+    steps = sorted(data["sim/true_state"])
+    n = len(steps)
+    if steps != list(range(n)) or not all(set(steps) <= set(data[t]) for t in BEARING_SENSOR_TOPICS):
+        raise ValueError(f"{path}: plant samples missing from the recording (have {n}, "
+                         f"last step {steps[-1] if steps else None})")
+    width = len(AXIS_STATE_NAMES)
+    truth = np.array([data["sim/true_state"][k].state for k in steps])
+    command = np.full((n, len(scenario.axes)), np.nan)   # NaN where a free-running sample got none
+    for k, m in data["voltage_command"].items():
+        if k < n:
+            command[k] = m.voltage
+    t = np.arange(n) * scenario.sample_time
+    reference = np.array([scenario.test.reference_at(v) for v in t])
+    force = np.array([scenario.test.disturbance_at(v) for v in t])
+
+    def column(topic, field, i):
+        return np.array([getattr(data[topic][k], field)[i] for k in steps])
+    runs = []
+    for i, entry in enumerate(scenario.axes):
+        measured = np.column_stack([column("position", "position", i), column("current", "current", i),
+                                    column("flux_density", "flux_density", i)])
+        state = truth[:, i * width:(i + 1) * width]
+        hall = np.array([entry.axis.magnetics.flux_density_measurement(a, i_m) for a, _, i_m in state])
+        runs.append(AxisRun(entry.key, entry.controller.name, t, state, hall, column("voltage", "voltage", i), measured,
+                            command[:, i], reference, force, failure))
+    return runs

@@ -22,6 +22,8 @@ from amb_core.beam.design import design_beam
 from amb_core.beam.metrics import beam_metrics
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
+from amb_core.hybrid.scenario import load_bearing_scenario
+from amb_ros.profiles import profile_class
 from amb_ros.scheduling import realtime_priority_problem, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
 
@@ -125,17 +127,20 @@ class Graph:
             self.stop(exe)
 
 
-def run_graph(scenario_file: Path, estimator: str, bag: Path, timeout_s: float | None = None,
+def run_graph(scenario_file: Path, estimator: str | None, bag: Path, timeout_s: float | None = None,
               rate_hz: float | None = None, realtime_priority: int = 0, tick_spin: float = 0.0) -> tuple[str, int]:
-    """Run the graph to the end of the scenario (lockstep, or free-running at rate_hz).
+    """Run the graph to the end of the scenario (lockstep, or free-running at rate_hz); a
+    scenario without an estimator node (bearing rigs) runs recorder, controller and plant.
     Returns (failure message or '', plant exit code)."""
-    params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator, bag, record=True, rate_hz=rate_hz,
+    params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator or "", bag, record=True, rate_hz=rate_hz,
                           realtime_priority=realtime_priority, tick_spin=tick_spin)
     graph = Graph(params)
     failure, code = "", 0
     try:
+        uses_estimator = profile_class(scenario_file).uses_estimator
         for exe in (RECORDER, ESTIMATOR, CONTROLLER, PLANT):
-            graph.start(exe)
+            if exe is not ESTIMATOR or uses_estimator:
+                graph.start(exe)
         plant = graph.procs[-1][1]
         start = time.monotonic()
         while plant.poll() is None:
@@ -159,11 +164,19 @@ def run_graph(scenario_file: Path, estimator: str, bag: Path, timeout_s: float |
 
 
 def graph_arguments(args):
-    """The scenario, estimator and scheduling options of `run` and `params`, checked."""
+    """The scenario, estimator and scheduling options of `run` and `params`, checked
+    (estimator None: the scenario's graph has no estimator node)."""
     scenario_file = Path(args.scenario)
-    scenario = load_beam_scenario(scenario_file)
-    estimator = args.estimator or default_estimator(scenario)
-    scenario.require_estimator(estimator, "--estimator")
+    if profile_class(scenario_file).uses_estimator:
+        scenario = load_beam_scenario(scenario_file)
+        estimator = args.estimator or default_estimator(scenario)
+        scenario.require_estimator(estimator, "--estimator")
+    else:
+        scenario = load_bearing_scenario(scenario_file)
+        if args.estimator:
+            raise ConfigError("<command line>", "--estimator", f"{scenario_file} runs without an estimator node "
+                                                                "(its controllers observe what they need themselves)")
+        estimator = None
     problem = realtime_priority_problem(args.realtime_priority)
     if problem:
         raise ConfigError("<command line>", "--realtime-priority", problem)
@@ -179,21 +192,41 @@ def graph_arguments(args):
 def params_main(args) -> int:
     scenario_file, scenario, estimator = graph_arguments(args)
     out = Path(args.out or f"runs/{scenario.name}.params.yaml")
-    write_params(out, scenario_file, estimator, out.with_suffix("").with_suffix(".mcap"), record=False,
+    write_params(out, scenario_file, estimator or "", out.with_suffix("").with_suffix(".mcap"), record=False,
                  rate_hz=args.free_running, realtime_priority=args.realtime_priority, tick_spin=args.tick_spin)
     print(out)
     return 0
+
+
+def report_bearing_bag(args, scenario, bag: Path, failure: str) -> int:
+    from .bag_runs import bag_to_axis_runs
+    from .bearing_report import metrics_of, print_metrics
+    try:
+        runs = bag_to_axis_runs(bag, scenario, DEFAULT_NAMESPACE, failure)
+    except (ValueError, OSError) as exc:
+        print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)
+        return 1
+    print_metrics(scenario, [metrics_of(scenario, i, r) for i, r in enumerate(runs)], "node graph, from the bag")
+    if args.plot:
+        from .bearing_plots import plot_runs
+        plot_runs(scenario, runs, Path(args.plot))
+        print(f"\nplot written to {args.plot}")
+    print(f"\nbag: {bag} ({len(runs[0].time)} samples)")
+    return 1 if failure else 0
 
 
 def main(args) -> int:
     scenario_file, scenario, estimator = graph_arguments(args)
     bag = Path(args.out or f"runs/{scenario.name}.mcap")
     mode = "lockstep" if args.free_running is None else f"free-running at {args.free_running:g} Hz"
-    print(f"running {scenario.name} as a node graph ({estimator}, {mode}), recording to {bag}", file=sys.stderr, flush=True)
+    print(f"running {scenario.name} as a node graph ({estimator or 'no estimator node'}, {mode}), recording to {bag}",
+          file=sys.stderr, flush=True)
     failure, _ = run_graph(scenario_file, estimator, bag, rate_hz=args.free_running,
                            realtime_priority=args.realtime_priority, tick_spin=args.tick_spin)
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
+    if estimator is None:
+        return report_bearing_bag(args, scenario, bag, failure)
     design = design_beam(scenario.rig, scenario.setup)
     try:
         run = bag_to_run(bag, scenario, design, estimator, DEFAULT_NAMESPACE, failure)

@@ -1,4 +1,4 @@
-"""recorder: every topic of a beam graph, byte for byte, into one rosbag2-layout .mcap.
+"""recorder: every topic of a graph (the beam's, or a bearing rig's), byte for byte, into one rosbag2-layout .mcap.
 
 Subscribes with raw=True (the serialized CDR as it arrived, never re-serialized), reliable and
 transient-local like the graph's publishers. A topic is registered in the file at its first
@@ -31,6 +31,7 @@ from rclpy.node import Node
 from std_msgs.msg import Int64
 
 from amb_ros.node_main import main_for
+from amb_ros.profiles import BeamProfile, profile_class
 from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS
 from amb_ros.scheduling import lower_process_priority
 from amb_ros.topics import COMMAND_TOPICS, DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
@@ -59,13 +60,14 @@ class RecorderNode(Node):
         for name, data in run_attachments(scenario):
             self.writer.attach(name, data)
         self.exit_code = None
-        self.types = graph_topics(namespace)
+        profile = profile_class(scenario) if scenario else BeamProfile
+        self.types = graph_topics(namespace, profile.sensor_topics, profile.uses_estimator)
         self.registered: set[str] = set()
         self.last_message = time.monotonic()
         for topic, type_name in self.types.items():
             qos = DIAGNOSTICS_QOS if topic == DIAGNOSTICS_TOPIC else GRAPH_QOS
             self.create_subscription(message_class(type_name), topic, self._callback(topic), qos, raw=True)
-        self.per_sample = sample_topics(namespace)
+        self.per_sample = sample_topics(namespace, profile.sensor_topics, profile.uses_estimator)
         self.command_topics = {full_name(namespace, t) for t in COMMAND_TOPICS}
         self._ready = False
         self.progress_pub = self.create_publisher(Int64, full_name(namespace, RECORDER_PROGRESS_TOPIC), GRAPH_QOS)

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import amb_core
 from amb_core.beam.scenario import load_beam_scenario
+from amb_core.hybrid.scenario import load_bearing_scenario
+from amb_ros.profiles import profile_class
 
 from .cli_paths import repo_root
 
@@ -24,6 +26,10 @@ def run_files(scenario: str) -> list[Path]:
     """The scenario file and the rig and setups files it names."""
     if not scenario:
         return []
+    if profile_class(scenario).kind == "bearing":
+        loaded = load_bearing_scenario(scenario)
+        rigs = dict.fromkeys(Path(a.rig.source) for a in loaded.axes)
+        return [Path(scenario), *rigs, Path(next(iter(loaded.setups.values())).source)]
     loaded = load_beam_scenario(scenario)
     return [Path(scenario), Path(loaded.rig.source), Path(loaded.setup.source)]
 

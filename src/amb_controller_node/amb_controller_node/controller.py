@@ -1,14 +1,21 @@
-"""controller: amb_core's LQ state feedback as a ROS 2 node.
+"""controller: amb_core's controllers as a ROS 2 node; the scenario's kind picks the loop.
 
-Answers the state estimate of sample k with the amplifier command of sample k (same `step`),
-following the scenario's reference schedule. An estimate with the wrong state count or a
-NaN/Inf entry is rejected and counted, and the command for that sample is the safe command
-(the bias operating point), never a value computed from bad data. The same estimate again
-(a re-published sample) gets the same command again.
+Beam scenarios (paper 000): LQ state feedback. Answers the state estimate of sample k with the
+amplifier command of sample k (same `step`), following the scenario's reference schedule.
 
-With `estimate_timeout` > 0 (free-running), an estimate that is older than that many seconds of
-wall time makes the controller publish the safe command, once per timeout, until estimates
-come again.
+Bearing scenarios (paper 002): one position controller per axis (cascaded current or
+flux-density control, or state-space control with its reduced observer), fed by the sensors
+directly. Answers the sample k of /amb/position, /amb/flux_density and /amb/current (all three
+in, in any order) with /amb/voltage_command of sample k, one converter command per axis.
+
+Either way, an input with the wrong length or a NaN/Inf entry is rejected and counted, and the
+command for that sample is the safe command (the bias operating point of the beam, 0 V for a
+bearing's converters), never a value computed from bad data; the controllers' states are not
+advanced by it. The same sample again (a re-published one) gets the same command again.
+
+With `estimate_timeout` > 0 (free-running), an input that is older than that many seconds of
+wall time makes the controller publish the safe command, once per timeout, until inputs come
+again.
 
 Parameters (besides those of every graph node, amb_ros.graph_node): estimate_timeout [s] (0 = off).
 """
@@ -18,7 +25,9 @@ import time
 
 from amb_core.beam.closed_loop import make_controller
 from amb_core.beam.scenario import latest_change
+from amb_core.hybrid.setups import make_axis_controller
 from amb_interfaces import msg as amb_msg
+from amb_ros import bearing_messages
 from amb_ros.beam_messages import command_message
 from amb_ros.graph_node import GraphNode
 from amb_ros.messages import Rejected, checked_values
@@ -26,51 +35,133 @@ from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
 
 
-class ControllerNode(GraphNode):
-    def __init__(self):
-        super().__init__("controller")
-        self.controller = make_controller(self.design, self.scenario)
-        self.reference_changes = self.scenario.reference_changes()
-        self.states = self.design.model.A.shape[0]
-        self.pub = self.create_publisher(self.command.msg_class, self.topic(self.command.topic), GRAPH_QOS)
-        self.create_subscription(amb_msg.StateEstimate, self.topic("state_estimate"), self.on_estimate, GRAPH_QOS)
-        self.next_step = 0
-        self.estimate_timeout = float(self.declare_parameter("estimate_timeout", 0.0).value)
-        self.last_estimate = time.monotonic()
-        if self.estimate_timeout > 0:
-            self.create_timer(self.estimate_timeout, self.check_stale)
+class StateFeedbackLoop:
+    """Beam: the LQ controller answers each state estimate."""
 
-    def check_stale(self) -> None:
-        if self.next_step == 0 or time.monotonic() - self.last_estimate < self.estimate_timeout:
-            return
-        self.counts["safe commands (stale estimate)"] += 1
-        _, out = command_message(self.scenario.amplifier, self.next_step, self.sample_time, self.safe_command)
-        self.pub.publish(out)
+    INPUT_KIND = "estimates"      # the counters on /diagnostics name it
 
-    def diagnostic_values(self) -> dict[str, str]:
-        return {"next_step": str(self.next_step), "reference": f"{self.controller.reference:.6g}"}
+    def __init__(self, node: "ControllerNode"):
+        self.node = node
+        profile = node.profile
+        self.controller = make_controller(profile.design, node.scenario)
+        self.reference_changes = node.scenario.reference_changes()
+        self.states = profile.design.model.A.shape[0]
+        node.create_subscription(amb_msg.StateEstimate, node.topic("state_estimate"), self.on_estimate, GRAPH_QOS)
+
+    def message(self, k: int, u):
+        return command_message(self.node.scenario.amplifier, k, self.node.sample_time, u)[1]
+
+    def reference(self) -> float:
+        return self.controller.reference
 
     def on_estimate(self, msg) -> None:
-        k = msg.step
-        self.last_estimate = time.monotonic()
-        if k < self.next_step:
-            if not self.answer_again(k, self.pub, "duplicate estimates"):
-                self.reject("estimates", f"estimate: step {k} is in the past (next {self.next_step})")
+        node, k = self.node, msg.step
+        if not node.input_arrived(k):
             return
-        reference = latest_change(self.reference_changes, self.next_step, k)   # skipped samples' changes too
+        reference = latest_change(self.reference_changes, node.next_step, k)   # skipped samples' changes too
         if reference is not None:
             self.controller.set_reference(reference)
         try:
-            x_hat = checked_values(msg.state, self.states, "estimate")
-            u = self.controller.command(x_hat)
+            u = self.controller.command(checked_values(msg.state, self.states, "estimate"))
         except Rejected as exc:
-            self.reject("estimates", str(exc))
-            u = self.safe_command
-            self.counts["safe commands"] += 1
-        _, out = command_message(self.scenario.amplifier, k, self.sample_time, u)
-        self.pub.publish(out)
-        self.remember_answer(k, out)
+            node.reject(self.INPUT_KIND, str(exc))
+            u = node.safe_command_counted()
+        node.answer(k, self.message(k, u))
+
+
+class AxisFeedbackLoop:
+    """Bearing: one controller per axis answers each complete sensor sample."""
+
+    INPUTS = ("position", "flux_density", "current")
+    INPUT_KIND = "sensor samples"
+
+    def __init__(self, node: "ControllerNode"):
+        self.node = node
+        sc = node.scenario
+        self.test = sc.test
+        self.axes = len(sc.axes)
+        self.controllers = [make_axis_controller(a.controller, a.axis.design_model(), sc.sample_time) for a in sc.axes]
+        self.pending: dict[int, dict[str, object]] = {}
+        self.last_reference = 0.0
+        types = {"position": amb_msg.Position, "flux_density": amb_msg.FluxDensity, "current": amb_msg.CoilCurrent}
+        for name in self.INPUTS:
+            node.create_subscription(types[name], node.topic(name), self._on(name), GRAPH_QOS)
+
+    def message(self, k: int, u):
+        return bearing_messages.command_message(k, self.node.sample_time, u)
+
+    def reference(self) -> float:
+        return self.last_reference
+
+    def _on(self, name: str):
+        def on_message(msg) -> None:
+            k = msg.step
+            # a re-published sample is answered again once, at its position message
+            if not self.node.input_arrived(k, complete=name == "position"):
+                return
+            sample = self.pending.setdefault(k, {})
+            sample[name] = getattr(msg, name)
+            if len(sample) == len(self.INPUTS):
+                self.answer(k, self.pending.pop(k))
+        return on_message
+
+    def answer(self, k: int, sample) -> None:
+        node = self.node
+        for old in [s for s in self.pending if s < k]:   # free-running: parts of samples that never completed
+            del self.pending[old]
+            node.counts["incomplete sensor samples"] += 1
+        try:
+            values = {name: checked_values(sample[name], self.axes, name) for name in self.INPUTS}
+        except Rejected as exc:
+            node.reject(self.INPUT_KIND, str(exc))
+            node.answer(k, self.message(k, node.safe_command_counted()))
+            return
+        self.last_reference = self.test.reference_at(k * node.sample_time)
+        u = [c.update(values["position"][i], values["current"][i], values["flux_density"][i], self.last_reference)
+             for i, c in enumerate(self.controllers)]
+        node.answer(k, self.message(k, u))
+
+
+class ControllerNode(GraphNode):
+    def __init__(self):
+        super().__init__("controller")
+        self.next_step = 0
+        self.pub = self.create_publisher(self.command.msg_class, self.topic(self.command.topic), GRAPH_QOS)
+        self.loop = (AxisFeedbackLoop if self.profile.kind == "bearing" else StateFeedbackLoop)(self)
+        self.estimate_timeout = float(self.declare_parameter("estimate_timeout", 0.0).value)
+        self.last_input = time.monotonic()
+        if self.estimate_timeout > 0:
+            self.create_timer(self.estimate_timeout, self.check_stale)
+
+    def input_arrived(self, k: int, complete: bool = True) -> bool:
+        """Whether an input of sample k is new. Otherwise, when `complete` (the input that stands
+        for the whole sample): a sample already answered gets its answer again, one from the past
+        that was never answered is rejected."""
+        self.last_input = time.monotonic()
+        if k >= self.next_step:
+            return True
+        kind = self.loop.INPUT_KIND
+        if complete and not self.answer_again(k, self.pub, f"duplicate {kind}"):
+            self.reject(kind, f"step {k} is in the past (next {self.next_step})")
+        return False
+
+    def safe_command_counted(self) -> list[float]:
+        self.counts["safe commands"] += 1
+        return self.safe_command
+
+    def answer(self, k: int, msg) -> None:
+        self.pub.publish(msg)
+        self.remember_answer(k, msg)
         self.next_step = k + 1
+
+    def check_stale(self) -> None:
+        if self.next_step == 0 or time.monotonic() - self.last_input < self.estimate_timeout:
+            return
+        self.counts["safe commands (stale input)"] += 1
+        self.pub.publish(self.loop.message(self.next_step, self.safe_command))
+
+    def diagnostic_values(self) -> dict[str, str]:
+        return {"next_step": str(self.next_step), "reference": f"{self.loop.reference():.6g}"}
 
 
 main = main_for(ControllerNode)

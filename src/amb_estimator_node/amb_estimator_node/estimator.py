@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from amb_core.beam.estimation import BeamEstimator
 from amb_core.beam.sensors import measurement_vector
+from amb_core.config import ConfigError
 from amb_interfaces import msg as amb_msg
 from amb_ros.beam_messages import estimate_message
 from amb_ros.graph_node import GraphNode
@@ -33,11 +34,15 @@ from amb_ros.qos import GRAPH_QOS
 class EstimatorNode(GraphNode):
     def __init__(self):
         super().__init__("estimator")
+        if not self.profile.uses_estimator:
+            raise ConfigError("<ros parameters>", "estimator.scenario",
+                              f"{self.scenario.source} runs without an estimator node (its controllers observe "
+                              "what they need themselves)")
         self.estimator_name = self.declare_parameter("estimator", "ekf_saturation").value
         self.scenario.require_estimator(self.estimator_name, "estimator (ROS parameter)")
         self.free_running = self.declare_parameter("mode", "lockstep").value == "free_running"
         self.last_command = self.safe_command
-        self.outputs = self.design.model.C.shape[0]
+        self.outputs = self.profile.design.model.C.shape[0]
         self.estimator = None
         self.next_step = 0              # sample to correct next
         self.predicted = False          # the filter already holds the prediction to next_step
@@ -108,9 +113,9 @@ class EstimatorNode(GraphNode):
                 return
             y = measurement_vector(self.angles.pop(k), self.currents.pop(k, ()), self.outputs)
             if self.estimator is None:
-                self.estimator = BeamEstimator(self.estimator_name, self.design, self.scenario.amplifier, y)
+                self.estimator = BeamEstimator(self.estimator_name, self.profile.design, self.scenario.amplifier, y)
             est = self.estimator.correct(y)
-            msg = estimate_message(k, self.sample_time, self.estimator_name, self.design.model.state_names, est)
+            msg = estimate_message(k, self.sample_time, self.estimator_name, self.profile.design.model.state_names, est)
             self.pub.publish(msg)
             self.remember_answer(k, msg)
             self.counts["estimates"] += 1

@@ -1,4 +1,5 @@
-"""plant_sim: the amb_core beam plant as a ROS 2 node, in one of two timing modes.
+"""plant_sim: the amb_core plant of the scenario (the beam, or the axes of a bearing rig) as a
+ROS 2 node, in one of two timing modes.
 
 lockstep (default): publish the sensors of sample k (and /clock = k Ts), wait for the command
 that answers k, hold it over one sample while the plant integrates, publish k+1. A wall-clock
@@ -20,7 +21,7 @@ nothing.
 
 Parameters (besides those of every graph node, amb_ros.graph_node): mode, rate_hz, tick_spin [s] (free-running:
 poll the clock for this long before each tick instead of sleeping), stall_timeout [s],
-max_stall_retries, wait_for_subscribers (subscribers of /amb/angle to wait for before sample 0),
+max_stall_retries, wait_for_subscribers (subscribers of /amb/angle, or /amb/position, to wait for before sample 0),
 publish_clock, wait_for_recorder, max_recorder_lag (samples, 0 = no recorder back-pressure).
 """
 from __future__ import annotations
@@ -33,18 +34,15 @@ import time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Int64
 
-from amb_core.beam.closed_loop import make_sensors
-from amb_core.beam.plant import BeamPlant
 from amb_core.config import ConfigError
 from amb_core.timing import LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
-from amb_ros.beam_messages import sensor_messages
 from amb_ros.graph_node import GraphNode
 from amb_ros.messages import Rejected
 from amb_ros.node_main import main_for
 from amb_ros.qos import GRAPH_QOS
 from amb_ros.scheduling import tick_spin_problem
-from amb_ros.topics import CLOCK_TOPIC, RECORDER_PROGRESS_TOPIC, SENSOR_TOPICS
+from amb_ros.topics import CLOCK_TOPIC, RECORDER_PROGRESS_TOPIC
 
 EXIT_STALLED = 3
 PROGRESS_PERIOD_S = 2.0
@@ -54,7 +52,6 @@ MODES = ("lockstep", "free_running")
 class PlantSimNode(GraphNode):
     def __init__(self):
         super().__init__("plant_sim")
-        sc = self.scenario
         self.mode = self.declare_parameter("mode", "lockstep").value
         if self.mode not in MODES:
             raise ConfigError("<ros parameters>", "plant_sim.mode", f"unknown mode {self.mode!r}; choose lockstep or free_running")
@@ -73,17 +70,15 @@ class PlantSimNode(GraphNode):
         self.recorder_progress = -2     # -2: recorder not ready (or none heard of yet)
         self.held: int | None = None    # sample waiting for the recorder to catch up
         self.held_since = 0.0
-        self.plant = BeamPlant(sc.rig, sc.amplifier, self.sample_time, sc.plant_substeps)
-        self.plant.reset(sc.initial_angle)
-        self.sensors = make_sensors(self.design, sc)
-        self.last_step = sc.steps
+        self.plant = self.profile.simulation()
+        self.last_step = self.profile.steps
         self.step = -1                 # sample published last; -1 before the start
         self.started = False
         self.retries = 0
         self.last_publish = 0.0
         self.last_progress = time.monotonic()
         self.pubs = {name: self.create_publisher(getattr(amb_msg, t), self.topic(name), GRAPH_QOS)
-                     for name, t in SENSOR_TOPICS.items()}
+                     for name, t in self.profile.sensor_topics.items()}
         self.pubs[CLOCK_TOPIC] = self.create_publisher(Clock, CLOCK_TOPIC, GRAPH_QOS)
         self.command_topic = self.topic(self.command.topic)
         self.create_subscription(self.command.msg_class, self.command_topic, self.on_command, GRAPH_QOS)
@@ -111,20 +106,19 @@ class PlantSimNode(GraphNode):
         return values
 
     def graph_ready(self) -> bool:
-        return (self.pubs["angle"].get_subscription_count() >= self.wait_for
+        return (self.pubs[self.profile.first_sensor_topic].get_subscription_count() >= self.wait_for
                 and self.count_publishers(self.command_topic) >= 1
                 and (not self.wait_for_recorder or self.recorder_progress >= -1))
 
     def publish_sample(self, k: int) -> None:
-        """Publish the messages of sample k as they are built (the estimator's inputs first);
+        """Publish the messages of sample k as they are built (the estimator's or controller's inputs first);
         lockstep keeps them, so that a re-publication sends the same values."""
         if k == 0:
             self.run_start = time.monotonic()
         self.step = k
         keep = self.mode == "lockstep"
         self.outbox = []
-        reading = self.sensors.read(self.plant.sample())
-        for topic, msg in sensor_messages(k, self.sample_time, self.plant.true_state(), reading, self.publish_clock):
+        for topic, msg in self.plant.messages(k, self.publish_clock):
             self.pubs[topic].publish(msg)
             if keep:
                 self.outbox.append((self.pubs[topic], msg))

@@ -1,5 +1,6 @@
-"""Base of the AMB HIL graph nodes: the scenario, topic names, the amplifier command of the
-scenario, answers to re-published samples, counters on /diagnostics, scheduling, shutdown.
+"""Base of the AMB HIL graph nodes: the scenario (through its profile, amb_ros.profiles), topic
+names, the amplifier command of the scenario, answers to re-published samples, counters on
+/diagnostics, scheduling, shutdown.
 
 Parameters of every graph node: scenario (YAML path), topic_namespace (/amb),
 realtime_priority (SCHED_FIFO priority of every thread of the process, 0 = ordinary)."""
@@ -12,13 +13,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.duration import Duration
 from rclpy.node import Node
 
-from amb_core.beam.design import design_beam
-from amb_core.beam.linear import operating_command
-from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 
-from .beam_messages import command_spec
 from .messages import checked_values
+from .profiles import load_profile
 from .qos import DIAGNOSTICS_QOS
 from .scheduling import make_process_realtime, realtime_priority_problem
 from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
@@ -37,9 +35,9 @@ class GraphNode(Node):
         if not path:
             raise ConfigError("<ros parameters>", f"{name}.scenario", "missing parameter (path of a scenario YAML)")
         self.namespace = self.declare_parameter("topic_namespace", DEFAULT_NAMESPACE).value
-        self.scenario = load_beam_scenario(path)
-        self.design = design_beam(self.scenario.rig, self.scenario.setup)
-        self.sample_time = self.scenario.setup.sample_time
+        self.profile = load_profile(path)
+        self.scenario = self.profile.scenario
+        self.sample_time = self.profile.sample_time
         self.counts: Counter[str] = Counter()
         self.last_problem = ""
         self.exit_code: int | None = None
@@ -49,8 +47,8 @@ class GraphNode(Node):
             raise ConfigError("<ros parameters>", f"{name}.realtime_priority", problem)
         self.scheduling = "ordinary"
         self.realtime = False
-        self.command = command_spec(self.scenario.amplifier)
-        self.safe_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
+        self.command = self.profile.command
+        self.safe_command = list(self.profile.safe_command)
         self._answers: dict[int, object] = {}
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
@@ -63,8 +61,8 @@ class GraphNode(Node):
         self.last_problem = reason
 
     def command_values(self, msg) -> list[float]:
-        """The two coil values of a command message, checked (raises Rejected)."""
-        return checked_values(getattr(msg, self.command.field), 2, "command")
+        """The values of a command message (two coils, or one per axis), checked (raises Rejected)."""
+        return checked_values(getattr(msg, self.command.field), self.profile.command_length, "command")
 
     def remember_answer(self, k: int, msg) -> None:
         """Keep what this node sent for sample k, for a plant that publishes k again."""
@@ -84,7 +82,7 @@ class GraphNode(Node):
         return {}
 
     def publish_diagnostics(self) -> None:
-        status = DiagnosticStatus(name=self.get_name(), hardware_id=self.scenario.rig.name)
+        status = DiagnosticStatus(name=self.get_name(), hardware_id=self.profile.hardware_id)
         problems = sum(v for k, v in self.counts.items() if k.startswith("rejected"))
         status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
         status.message = f"{problems} messages rejected, last: {self.last_problem}" if problems else "ok"

@@ -7,7 +7,7 @@ import math
 from builtin_interfaces.msg import Time
 
 
-FRAME_ID = "beam"
+FRAME_ID = "beam"   # header.frame_id of the beam graph's messages; other rigs name theirs
 
 
 def stamp_ns(step: int, sample_time: float) -> int:
@@ -21,9 +21,9 @@ def stamp(step: int, sample_time: float) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def fill(msg, step: int, sample_time: float):
+def fill(msg, step: int, sample_time: float, frame_id: str = FRAME_ID):
     msg.header.stamp = stamp(step, sample_time)
-    msg.header.frame_id = FRAME_ID
+    msg.header.frame_id = frame_id
     msg.step = step
     return msg
 

@@ -1,4 +1,6 @@
-"""Topic contract of the beam graph (docs/topics.md): names under a configurable namespace, types."""
+"""Topic contract of the graphs (docs/topics.md): names under a configurable namespace, types.
+The beam graph and the bearing graph share every topic but the displacement one (angle or
+position); the bearing graph has no estimator node."""
 from __future__ import annotations
 
 from amb_core.amplifier import AmplifierMode
@@ -9,6 +11,13 @@ SENSOR_TOPICS = {  # relative name -> amb_interfaces type
     "angle": "Angle",
     "current": "CoilCurrent",
     "flux_density": "FluxDensity",
+    "voltage": "CoilVoltage",
+    "sim/true_state": "TrueState",
+}
+BEARING_SENSOR_TOPICS = {  # published first to last: what the controller needs goes first
+    "position": "Position",
+    "flux_density": "FluxDensity",
+    "current": "CoilCurrent",
     "voltage": "CoilVoltage",
     "sim/true_state": "TrueState",
 }
@@ -30,18 +39,23 @@ def full_name(namespace: str, relative: str) -> str:
     return relative if relative.startswith("/") else f"{namespace.rstrip('/')}/{relative}"
 
 
-def sample_topics(namespace: str) -> list[str]:
+def _per_sample(sensors: dict[str, str], estimate: bool) -> dict[str, str]:
+    out = dict(sensors)
+    if estimate:
+        out[ESTIMATE_TOPIC[0]] = ESTIMATE_TOPIC[1]
+    out.update(COMMAND_TOPICS)
+    return out
+
+
+def sample_topics(namespace: str, sensors: dict[str, str] = SENSOR_TOPICS, estimate: bool = True) -> list[str]:
     """Topics that carry one message per sample (sensors, estimate, commands)."""
-    names = list(SENSOR_TOPICS) + [ESTIMATE_TOPIC[0]] + list(COMMAND_TOPICS)
-    return [full_name(namespace, n) for n in names]
+    return [full_name(namespace, n) for n in _per_sample(sensors, estimate)]
 
 
-def graph_topics(namespace: str) -> dict[str, str]:
-    """Every topic of a beam graph run -> full type name, as the recorder records them."""
-    topics = {full_name(namespace, n): f"amb_interfaces/msg/{t}" for n, t in SENSOR_TOPICS.items()}
-    topics[full_name(namespace, ESTIMATE_TOPIC[0])] = f"amb_interfaces/msg/{ESTIMATE_TOPIC[1]}"
-    for n, t in COMMAND_TOPICS.items():
-        topics[full_name(namespace, n)] = f"amb_interfaces/msg/{t}"
+def graph_topics(namespace: str, sensors: dict[str, str] = SENSOR_TOPICS, estimate: bool = True) -> dict[str, str]:
+    """Every topic of a graph run -> full type name, as the recorder records them (the beam
+    graph's by default)."""
+    topics = {full_name(namespace, n): f"amb_interfaces/msg/{t}" for n, t in _per_sample(sensors, estimate).items()}
     topics[CLOCK_TOPIC] = CLOCK_TYPE
     topics[DIAGNOSTICS_TOPIC] = DIAGNOSTICS_TYPE
     return topics

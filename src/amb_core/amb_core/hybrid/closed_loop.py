@@ -10,9 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .plant import AxisPlant
+from .rotor import axis_plant
 from .scenario import BearingScenario, ScenarioAxis
-from .sensors import AxisSensors
 from .setups import ControllerSetup, make_axis_controller
 
 
@@ -38,8 +37,7 @@ def run_axis(scenario: BearingScenario, index: int, setup: ControllerSetup | Non
     entry: ScenarioAxis = scenario.axes[index]
     setup = setup or entry.controller
     dt, n = scenario.sample_time, scenario.steps + 1
-    plant = AxisPlant(entry.axis, dt, scenario.plant_substeps)
-    sensors = AxisSensors(scenario.noise, scenario.axis_seed(index))
+    plant, sensors = axis_plant(scenario, index)
     controller = make_axis_controller(setup, entry.axis.design_model(), dt)
     test = scenario.test
     rec = {k: np.full((n, w), np.nan) for k, w in (("x", 3), ("b", 1), ("v", 1), ("y", 3), ("u", 1), ("r", 1), ("f", 1))}

@@ -21,7 +21,7 @@ class AxisMetrics:
     axis: str
     controller: str
     completed: bool
-    stable: bool
+    stable: bool                      # off the retainer bearing throughout, and returning to the command
     step_overshoot_pct: float         # beyond the final value, % of the 10 um step
     step_settling_ms: float           # into +-2% of the step around the final value
     steady_state_error_um: float      # final value before the disturbance minus the command
@@ -58,9 +58,11 @@ def axis_metrics(run: AxisRun, test: AxisTest, duration: float, clearance: float
     band = SETTLING_BAND * abs(size)
     after = t >= test.disturbance_time
     deviation = x[after] - test.reference
-    on_stop = np.abs(tail(x)) >= clearance * (1 - 1e-9)
+    touched = np.abs(x) >= clearance * (1 - 1e-9)
     final_error = float(np.mean(tail(x)) - test.reference)
-    stable = bool(not on_stop.any() and abs(final_error) < 10 * band)
+    # stable: the shaft never reached the retainer bearing, and at the end it is closer to the
+    # command than at the worst moment after the force step (it is on its way back)
+    stable = bool(not touched.any() and abs(final_error) < max(np.max(np.abs(deviation)) / 2, band))
     return AxisMetrics(
         axis=run.key, controller=run.controller, completed=True, stable=stable,
         step_overshoot_pct=overshoot_pct(x[step], final, size),

@@ -34,6 +34,7 @@ class ScenarioAxis:
     key: str                    # "<rig>.<axis>", e.g. hb.x
     axis: BearingAxis
     controller: ControllerSetup
+    rig: BearingRig             # the rig the axis belongs to
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,7 @@ def load_bearing_scenario(path: str | Path) -> BearingScenario:
         rig_path = entry.path_value("rig")
         rig = rigs.get(rig_path) or rigs.setdefault(rig_path, load_bearing_rig(rig_path))
         name = entry.text("axis", choices=set(rig.axis_names))
-        axis = ScenarioAxis(str(key), rig.axis(name), _setup(entry, "controller", setups))
+        axis = ScenarioAxis(str(key), rig.axis(name), _setup(entry, "controller", setups), rig)
         _check_controller(entry, "controller", axis, axis.controller, sample_time)
         axes.append(axis)
     compare = tuple(_named(top, "compare", setups)) if top.has("compare") else ()

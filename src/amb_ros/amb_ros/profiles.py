@@ -1,0 +1,106 @@
+"""What a graph node needs to know of a scenario, for each kind of rig: the balancing beam of
+paper 000 (plant, estimator, controller) and the PM-biased bearings of paper 002 (plant and
+controller; the state-space controllers carry their reduced observer, Fig. 8, so there is no
+estimator node). The nodes stay the same executables; the scenario file's `kind` picks the profile.
+"""
+from __future__ import annotations
+
+from amb_core.beam.closed_loop import make_sensors
+from amb_core.beam.design import design_beam
+from amb_core.beam.linear import operating_command
+from amb_core.beam.plant import BeamPlant
+from amb_core.beam.scenario import load_beam_scenario
+from amb_core.config import load_yaml
+from amb_core.hybrid.rotor import DecoupledRotor
+from amb_core.hybrid.scenario import load_bearing_scenario
+from amb_interfaces import msg as amb_msg
+
+from . import bearing_messages, beam_messages
+from .beam_messages import CommandSpec, command_spec
+from .topics import BEARING_SENSOR_TOPICS, SENSOR_TOPICS
+
+BEARING_KIND = "bearing_test"
+
+
+class BeamProfile:
+    kind = "beam"
+    sensor_topics = SENSOR_TOPICS
+    first_sensor_topic = "angle"     # the plant waits for its subscribers before sample 0
+    uses_estimator = True
+
+    def __init__(self, path):
+        self.scenario = load_beam_scenario(path)
+        self.design = design_beam(self.scenario.rig, self.scenario.setup)
+        self.sample_time = self.scenario.setup.sample_time
+        self.steps = self.scenario.steps
+        self.hardware_id = self.scenario.rig.name
+        self.command = command_spec(self.scenario.amplifier)
+        self.command_length = 2
+        self.safe_command = [float(v) for v in operating_command(self.scenario.rig, self.scenario.amplifier)]
+
+    def simulation(self) -> "BeamSimulation":
+        return BeamSimulation(self)
+
+
+class BeamSimulation:
+    """The beam plant and its sensors, as plant_sim steps and publishes them."""
+
+    def __init__(self, profile: BeamProfile):
+        sc = profile.scenario
+        self.dt = profile.sample_time
+        self.plant = BeamPlant(sc.rig, sc.amplifier, self.dt, sc.plant_substeps)
+        self.plant.reset(sc.initial_angle)
+        self.sensors = make_sensors(profile.design, sc)
+
+    def step(self, u) -> None:
+        self.plant.step(u)
+
+    def messages(self, k: int, clock: bool):
+        reading = self.sensors.read(self.plant.sample())
+        return beam_messages.sensor_messages(k, self.dt, self.plant.true_state(), reading, clock)
+
+
+class BearingProfile:
+    kind = "bearing"
+    sensor_topics = BEARING_SENSOR_TOPICS
+    first_sensor_topic = "position"
+    uses_estimator = False
+
+    def __init__(self, path):
+        self.scenario = load_bearing_scenario(path)
+        self.design = None
+        self.sample_time = self.scenario.sample_time
+        self.steps = self.scenario.steps
+        self.hardware_id = ",".join(a.key for a in self.scenario.axes)
+        self.command = CommandSpec("voltage_command", amb_msg.VoltageCommand, "voltage")
+        self.command_length = len(self.scenario.axes)
+        self.safe_command = [0.0] * self.command_length   # the converters output nothing
+
+    def simulation(self) -> "BearingSimulation":
+        return BearingSimulation(self)
+
+
+class BearingSimulation:
+    def __init__(self, profile: BearingProfile):
+        self.dt = profile.sample_time
+        self.rotor = DecoupledRotor(profile.scenario)
+        self.state_names = self.rotor.state_names
+
+    def step(self, u) -> None:
+        self.rotor.step(u)
+
+    def messages(self, k: int, clock: bool):
+        return bearing_messages.sensor_messages(k, self.dt, self.state_names, self.rotor.true_state(),
+                                                self.rotor.readings(), clock)
+
+
+def profile_class(path) -> type[BeamProfile] | type[BearingProfile]:
+    """Which profile a scenario file needs: bearing scenarios say `kind: bearing_test`, beam
+    scenarios (the first kind, written before there were others) say nothing. Its class
+    attributes (topics, estimator or not) are known without loading the scenario."""
+    kind = load_yaml(path).text("kind", default="beam_test")
+    return BearingProfile if kind == BEARING_KIND else BeamProfile
+
+
+def load_profile(path) -> BeamProfile | BearingProfile:
+    return profile_class(path)(path)

@@ -1,0 +1,113 @@
+"""Paper 002's five-axis rotor as a node graph over real rclpy / Fast DDS (loopback): plant_sim
+and controller (no estimator node) in lockstep, recorded; equal to the offline loop of every
+axis, nothing lost, both independent readers decode the bag; bad sensor data never becomes a
+converter command."""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+
+from amb_bringup.bag_runs import bag_to_axis_runs, read_by_step
+from amb_bringup.graph_run import CONTROLLER, run_graph
+from amb_core.hybrid.closed_loop import run_axis
+from amb_core.hybrid.scenario import load_bearing_scenario
+from amb_interfaces import msg as amb_msg
+from amb_ros.qos import GRAPH_QOS
+from helpers import amb_hil, short_bearing_scenario
+from test_node_faults import diagnostics_of, ros_node, spin_until, stamped  # noqa: F401  (ros_node: fixture)
+
+TOPICS = {t: f"/amb/{t}" for t in ("position", "flux_density", "current", "voltage", "sim/true_state", "voltage_command")}
+
+
+@pytest.fixture(scope="module")
+def rotor_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("rotor")
+    scenario_file = short_bearing_scenario(tmp, "rotor_5axis", 0.03, 0.005, 0.02)
+    bag = tmp / "rotor.mcap"
+    failure, code = run_graph(scenario_file, None, bag, timeout_s=180)
+    assert failure == "" and code == 0
+    return scenario_file, bag
+
+
+def test_five_axis_graph_equals_the_offline_run_of_every_axis(rotor_run):
+    scenario_file, bag = rotor_run
+    scenario = load_bearing_scenario(scenario_file)
+    assert len(scenario.axes) == 5
+    graph = bag_to_axis_runs(bag, scenario)
+    for i, g in enumerate(graph):
+        offline = run_axis(scenario, i)
+        assert g.key == offline.key and len(g.time) == len(offline.time) == scenario.steps + 1
+        for field in ("true_state", "flux_density", "voltage", "measurement", "command"):
+            a, b = getattr(g, field), getattr(offline, field)
+            scale = np.maximum(np.abs(b).max(axis=0), 1e-30)
+            assert np.all(np.abs(a - b) <= 1e-9 * scale), (g.key, field)
+
+
+def test_every_sample_of_every_topic_is_in_the_bag_and_decodes(rotor_run):
+    scenario_file, bag = rotor_run
+    steps = load_bearing_scenario(scenario_file).steps
+    data = read_by_step(bag, TOPICS)
+    for t, by_step in data.items():
+        assert sorted(by_step) == list(range(steps + 1)), t
+    assert all(len(m.position) == 5 for m in data["position"].values())
+    assert len(data["sim/true_state"][0].state_names) == 15 and data["sim/true_state"][0].state_names[0].startswith(
+        next(iter(load_bearing_scenario(scenario_file).axes)).key)
+    with open(bag, "rb") as f:
+        assert "/amb/state_estimate" not in {c.topic for c in make_reader(f).get_summary().channels.values()}
+    with AnyReader([Path(bag)]) as reader:     # the second, independent reader
+        conns = [c for c in reader.connections if c.topic in ("/amb/position", "/amb/voltage_command")]
+        seen = 0
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            seen += 1
+            assert len(msg.position if conn.topic == "/amb/position" else msg.voltage) == 5
+        assert seen >= 2 * (steps + 1)
+
+
+def test_run_command_on_a_bearing_scenario(tmp_path):
+    scenario_file = short_bearing_scenario(tmp_path, "hb_x_paper_test", 0.01, 0.002, 0.006)
+    bag = tmp_path / "hb.mcap"
+    proc = amb_hil("run", scenario_file, "--out", bag, timeout=180)
+    assert proc.returncode == 0, proc.stderr
+    assert "no estimator node" in proc.stderr and "dist peak [um]" in proc.stdout and f"bag: {bag} (321 samples)" in proc.stdout
+    bad = amb_hil("run", scenario_file, "--estimator", "ekf_saturation", "--out", bag)
+    assert bad.returncode == 2 and "--estimator" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_bearing_controller_answers_bad_sensor_data_with_zero_volts(ros_node, tmp_path):  # noqa: F811
+    import subprocess
+    scenario_file = short_bearing_scenario(tmp_path, "rotor_5axis", 0.01, 0.002, 0.006)
+    ns = f"/amb_fault_{os.getpid()}_b"
+    proc = subprocess.Popen([str(CONTROLLER.path), "--ros-args", "-p", f"scenario:={scenario_file}",
+                             "-p", f"topic_namespace:={ns}"], env=dict(os.environ))
+    try:
+        commands, diag = [], {}
+        ros_node.create_subscription(amb_msg.VoltageCommand, f"{ns}/voltage_command", commands.append, GRAPH_QOS)
+        diagnostics_of(ros_node, "controller", diag)
+        pubs = {name: ros_node.create_publisher(cls, f"{ns}/{name}", GRAPH_QOS) for name, cls in
+                (("position", amb_msg.Position), ("flux_density", amb_msg.FluxDensity), ("current", amb_msg.CoilCurrent))}
+        assert spin_until(ros_node, lambda: all(p.get_subscription_count() for p in pubs.values()))
+
+        def sample(k, position, flux_density=(0.0,) * 5, current=(0.0,) * 5):
+            pubs["current"].publish(stamped(amb_msg.CoilCurrent(current=list(current)), k))
+            pubs["flux_density"].publish(stamped(amb_msg.FluxDensity(flux_density=list(flux_density)), k))
+            pubs["position"].publish(stamped(amb_msg.Position(position=list(position)), k))
+        sample(0, [0.0, math.nan, 0.0, 0.0, 0.0])          # NaN
+        sample(1, [0.0] * 4)                               # one axis short
+        sample(2, [1e-6] * 5)                              # good: the controllers act
+        assert spin_until(ros_node, lambda: len(commands) == 3 and int(diag.get("rejected sensor samples", 0)) == 2)
+        assert [c.step for c in commands] == [0, 1, 2]
+        assert list(commands[0].voltage) == [0.0] * 5 == list(commands[1].voltage)
+        assert all(v != 0.0 and math.isfinite(v) for v in commands[2].voltage)
+        sample(2, [1e-6] * 5)                              # the same sample again: the same answer
+        assert spin_until(ros_node, lambda: len(commands) == 4)
+        assert list(commands[3].voltage) == list(commands[2].voltage)
+    finally:
+        proc.send_signal(2)
+        assert proc.wait(timeout=20) == 0
