@@ -111,3 +111,17 @@ def test_bearing_controller_answers_bad_sensor_data_with_zero_volts(ros_node, tm
     finally:
         proc.send_signal(2)
         assert proc.wait(timeout=20) == 0
+
+
+def test_offline_sim_writes_the_same_bag_as_the_graph(rotor_run, tmp_path):
+    from amb_bringup.cli import main
+    scenario_file, graph_bag = rotor_run
+    offline_bag = tmp_path / "offline.mcap"
+    assert main(["sim", str(scenario_file), "--out", str(offline_bag), "--json"]) == 0
+    a, b = read_by_step(graph_bag, TOPICS), read_by_step(offline_bag, TOPICS)
+    for t in TOPICS:
+        assert a[t].keys() == b[t].keys(), t
+        for k in a[t]:
+            for f in ("position", "flux_density", "current", "voltage", "state", "state_names"):
+                if hasattr(a[t][k], f):
+                    assert list(getattr(a[t][k], f)) == list(getattr(b[t][k], f)), (t, k, f)

@@ -6,10 +6,11 @@ import json
 from pathlib import Path
 
 from amb_core.config import ConfigError
-from amb_core.hybrid.closed_loop import AxisRun, run_axis
+from amb_core.hybrid.closed_loop import AxisRun, run_rotor
 from amb_core.hybrid.metrics import HIGH_FREQUENCY_HZ, AxisMetrics, axis_metrics
 from amb_core.hybrid.scenario import BearingScenario, load_bearing_scenario
 
+from .offline_bag import BearingOfflineRecorder
 from .sim_report import Progress
 from .tables import format_table
 
@@ -26,17 +27,27 @@ def metrics_of(scenario: BearingScenario, index: int, run: AxisRun) -> AxisMetri
     return axis_metrics(run, scenario.test, scenario.duration, scenario.axes[index].axis.drive.touchdown_clearance)
 
 
-def run_each(scenario: BearingScenario, controllers: list[str] | None):
-    """(index, run) for each axis: with its configured controller, or with each of `controllers`."""
-    out = []
-    for index, entry in enumerate(scenario.axes):
-        for name in controllers or [entry.controller.name]:
-            progress = Progress(f"{entry.key} / {name}")
-            n = scenario.steps + 1
-            out.append((index, run_axis(scenario, index, scenario.setups[name],
-                                        on_sample=lambda k, *_: progress(k + 1, n))))
-            progress.close()
-    return out
+def run_each(scenario: BearingScenario, controllers: list[str] | None, out: str | None = None):
+    """(index, run) for each axis: all axes with their configured controllers (recorded to `out`
+    if given), or all axes with each of `controllers` in turn."""
+    n = scenario.steps + 1
+    result = []
+    for name in controllers or [None]:
+        setups = {i: scenario.setups[name] for i in range(len(scenario.axes))} if name else None
+        progress = Progress(f"{scenario.name} / {name or 'configured controllers'}")
+        recorder = BearingOfflineRecorder(Path(out), scenario) if out else None
+
+        def on_sample(k, *sample):
+            progress(k + 1, n)
+            if recorder is not None:
+                recorder(k, *sample)
+        try:
+            result.extend(enumerate(run_rotor(scenario, setups, on_sample)))
+        finally:
+            if recorder is not None:
+                recorder.close()
+        progress.close()
+    return sorted(result, key=lambda item: item[0])
 
 
 def print_metrics(scenario: BearingScenario, metrics: list[AxisMetrics], title: str) -> None:
@@ -49,8 +60,8 @@ def print_metrics(scenario: BearingScenario, metrics: list[AxisMetrics], title: 
             print(f"UNSTABLE: {m.axis} / {m.controller}: the shaft did not hold the command")
 
 
-def report(args, scenario: BearingScenario, controllers: list[str] | None, title: str) -> int:
-    runs = run_each(scenario, controllers)
+def report(args, scenario: BearingScenario, controllers: list[str] | None, title: str, out: str | None = None) -> int:
+    runs = run_each(scenario, controllers, out)
     metrics = [metrics_of(scenario, i, r) for i, r in runs]
     if args.json:
         print(json.dumps({"scenario": scenario.name, "file": scenario.source, "sample_time_s": scenario.sample_time,
@@ -69,9 +80,7 @@ def report(args, scenario: BearingScenario, controllers: list[str] | None, title
 
 
 def sim_main(args, path: str) -> int:
-    if args.out:
-        raise ConfigError(path, "", "--out is not available for bearing scenarios yet; run records them")
-    return report(args, load_bearing_scenario(path), None, "each axis with its configured controller")
+    return report(args, load_bearing_scenario(path), None, "each axis with its configured controller", args.out)
 
 
 def compare_main(args) -> int:

@@ -1,5 +1,6 @@
 """`amb-hil sim --out`: an offline run recorded in the same layout as a graph run's bag (same
-topics, types, QoS and rosbag2 records), so every tool reads either. Log time = plant time."""
+topics, types, QoS and rosbag2 records), so every tool reads either. Log time = plant time.
+One recorder per kind of graph: the beam's (with the estimator's topic) and a bearing rig's."""
 from __future__ import annotations
 
 import json
@@ -8,7 +9,9 @@ from pathlib import Path
 from ament_index_python.packages import get_package_share_directory
 from rclpy.serialization import serialize_message
 
+from amb_ros import bearing_messages
 from amb_ros.beam_messages import command_message, estimate_message, sensor_messages
+from amb_ros.profiles import BearingProfile
 from amb_ros.messages import stamp_ns
 from amb_ros.qos import GRAPH_QOS
 from amb_ros.topics import DEFAULT_NAMESPACE, full_name, graph_topics
@@ -25,15 +28,13 @@ def type_hash(type_name: str) -> str:
     return next(h["hash_string"] for h in hashes if h["type_name"] == type_name)
 
 
-class OfflineRecorder:
-    """The `on_sample` hook of `run_beam`, writing each sample's messages into a bag."""
+class OfflineBag:
+    """A bag written from an offline loop: topics registered at their first message."""
 
-    def __init__(self, path: Path, scenario, estimator: str, state_names):
-        self.scenario, self.estimator, self.state_names = scenario, estimator, list(state_names)
-        self.dt = scenario.setup.sample_time
-        self.types = graph_topics(DEFAULT_NAMESPACE)
-        self.writer = BagWriter(path, custom_data={**run_custom_data(scenario.source), "mode": "offline"})
-        for name, data in run_attachments(scenario.source):
+    def __init__(self, path: Path, scenario_source: str, types: dict[str, str]):
+        self.types = types
+        self.writer = BagWriter(path, custom_data={**run_custom_data(scenario_source), "mode": "offline"})
+        for name, data in run_attachments(scenario_source):
             self.writer.attach(name, data)
         self.registered: set[str] = set()
 
@@ -44,6 +45,18 @@ class OfflineRecorder:
             self.registered.add(topic)
         self.writer.write(topic, serialize_message(msg), t_ns, t_ns)
 
+    def close(self) -> None:
+        self.writer.close()
+
+
+class OfflineRecorder(OfflineBag):
+    """The `on_sample` hook of `run_beam`, writing each sample's messages into a bag."""
+
+    def __init__(self, path: Path, scenario, estimator: str, state_names):
+        super().__init__(path, scenario.source, graph_topics(DEFAULT_NAMESPACE))
+        self.scenario, self.estimator, self.state_names = scenario, estimator, list(state_names)
+        self.dt = scenario.setup.sample_time
+
     def __call__(self, k, truth, reading, estimate, command) -> None:
         t_ns = stamp_ns(k, self.dt)
         for topic, msg in sensor_messages(k, self.dt, truth, reading):
@@ -51,5 +64,17 @@ class OfflineRecorder:
         self._write("state_estimate", estimate_message(k, self.dt, self.estimator, self.state_names, estimate), t_ns)
         self._write(*command_message(self.scenario.amplifier, k, self.dt, command), t_ns)
 
-    def close(self) -> None:
-        self.writer.close()
+
+class BearingOfflineRecorder(OfflineBag):
+    """The `on_sample` hook of `run_rotor`: the bearing graph's topics of every sample."""
+
+    def __init__(self, path: Path, scenario):
+        super().__init__(path, scenario.source, graph_topics(DEFAULT_NAMESPACE, BearingProfile.sensor_topics,
+                                                             BearingProfile.uses_estimator))
+        self.dt = scenario.sample_time
+
+    def __call__(self, k, rotor, readings, commands) -> None:
+        t_ns = stamp_ns(k, self.dt)
+        for topic, msg in bearing_messages.sensor_messages(k, self.dt, rotor.state_names, rotor.true_state(), readings):
+            self._write(topic, msg, t_ns)
+        self._write(BearingProfile.command_topic, bearing_messages.command_message(k, self.dt, commands), t_ns)

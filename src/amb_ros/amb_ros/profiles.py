@@ -63,6 +63,7 @@ class BeamSimulation:
 class BearingProfile:
     kind = "bearing"
     sensor_topics = BEARING_SENSOR_TOPICS
+    command_topic = "voltage_command"     # the converters take voltages
     first_sensor_topic = "position"
     uses_estimator = False
 
@@ -72,7 +73,7 @@ class BearingProfile:
         self.sample_time = self.scenario.sample_time
         self.steps = self.scenario.steps
         self.hardware_id = ",".join(a.key for a in self.scenario.axes)
-        self.command = CommandSpec("voltage_command", amb_msg.VoltageCommand, "voltage")
+        self.command = CommandSpec(self.command_topic, amb_msg.VoltageCommand, "voltage")
         self.command_length = len(self.scenario.axes)
         self.safe_command = [0.0] * self.command_length   # the converters output nothing
 

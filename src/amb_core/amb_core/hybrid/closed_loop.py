@@ -1,8 +1,8 @@
-"""Offline closed loop of bearing axes: the one place where plant, sensors and controller meet.
-Per sample k of each axis: read the sensors, compute the converter command of sample k, hold it
-(through the converter's dead time) while the plant integrates to k+1 with the disturbance force
-of sample k. The axes are decoupled (reduced masses, paper 002 §II), so each runs on its own;
-a coupled rigid-rotor model would replace this loop's per-axis plants by one plant of all axes.
+"""Offline closed loop of bearing axes: the one place where plant, sensors and controllers meet.
+Per sample k: read every axis's sensors, compute each axis's converter command of sample k, hold
+them (through the converter's dead time) while the rotor integrates to k+1 with the disturbance
+force of sample k. The graph's plant_sim runs the same DecoupledRotor, so a lockstep graph run
+equals this loop.
 """
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .rotor import axis_plant
-from .scenario import BearingScenario, ScenarioAxis
+from .rotor import DecoupledRotor
+from .scenario import BearingScenario
 from .setups import ControllerSetup, make_axis_controller
 
 
@@ -31,32 +31,45 @@ class AxisRun:
     failure: str = ""
 
 
-def run_axis(scenario: BearingScenario, index: int, setup: ControllerSetup | None = None, on_sample=None) -> AxisRun:
-    """One axis of the scenario with its configured controller, or with `setup` instead.
-    `on_sample(k, plant, reading, command)` sees every sample, for recording."""
-    entry: ScenarioAxis = scenario.axes[index]
-    setup = setup or entry.controller
+def run_rotor(scenario: BearingScenario, setups: dict[int, ControllerSetup] | None = None,
+              on_sample=None) -> list[AxisRun]:
+    """The axes of the scenario with their configured controllers, or only the axes (by index)
+    of `setups` with those controllers. `on_sample(k, rotor, readings, commands)` sees every
+    sample, for recording."""
+    indices = sorted(setups) if setups else list(range(len(scenario.axes)))
+    chosen = {i: (setups or {}).get(i, scenario.axes[i].controller) for i in indices}
     dt, n = scenario.sample_time, scenario.steps + 1
-    plant, sensors = axis_plant(scenario, index)
-    controller = make_axis_controller(setup, entry.axis.design_model(), dt)
-    test = scenario.test
-    rec = {k: np.full((n, w), np.nan) for k, w in (("x", 3), ("b", 1), ("v", 1), ("y", 3), ("u", 1), ("r", 1), ("f", 1))}
+    rotor = DecoupledRotor(scenario, indices)
+    controllers = [make_axis_controller(chosen[i], scenario.axes[i].axis.design_model(), dt) for i in indices]
+    m = len(indices)
+    rec = {k: np.full((n, m, w), np.nan) for k, w in (("x", 3), ("b", 1), ("v", 1), ("y", 3), ("u", 1))}
+    reference, force = np.full(n, np.nan), np.full(n, np.nan)
     failure, last = "", n
     for k in range(n):
         t = k * dt
-        s = plant.sample()
-        reading = sensors.read(s)
-        r, f = test.reference_at(t), test.disturbance_at(t)
-        u = controller.update(reading.position, reading.current, reading.flux_density, r)
-        if not np.isfinite(u):
+        truth = rotor.samples_now()
+        readings = rotor.readings()
+        r = scenario.test.reference_at(t)
+        u = [c.update(y.position, y.current, y.flux_density, r) for c, y in zip(controllers, readings)]
+        if not np.all(np.isfinite(u)):
             failure, last = f"command not finite at t = {t * 1e3:.3f} ms", k
             break
-        rec["x"][k], rec["b"][k], rec["v"][k] = plant.state, s.flux_density, s.voltage
-        rec["y"][k] = (reading.position, reading.current, reading.flux_density)
-        rec["u"][k], rec["r"][k], rec["f"][k] = u, r, f
+        for j, (s, y) in enumerate(zip(truth, readings)):
+            rec["x"][k, j], rec["b"][k, j], rec["v"][k, j] = rotor.plants[j].state, s.flux_density, s.voltage
+            rec["y"][k, j] = (y.position, y.current, y.flux_density)
+        rec["u"][k, :, 0] = u
+        reference[k], force[k] = r, rotor.disturbance()
         if on_sample is not None:
-            on_sample(k, plant, reading, u)
-        plant.step(u, f)
+            on_sample(k, rotor, readings, u)
+        rotor.step(u)
     keep = slice(0, last)
-    return AxisRun(entry.key, setup.name, np.arange(last) * dt, rec["x"][keep], rec["b"][keep, 0], rec["v"][keep, 0],
-                   rec["y"][keep], rec["u"][keep, 0], rec["r"][keep, 0], rec["f"][keep, 0], failure)
+    t = np.arange(last) * dt
+    return [AxisRun(scenario.axes[i].key, chosen[i].name, t, rec["x"][keep, j], rec["b"][keep, j, 0],
+                    rec["v"][keep, j, 0], rec["y"][keep, j], rec["u"][keep, j, 0], reference[keep], force[keep], failure)
+            for j, i in enumerate(indices)]
+
+
+def run_axis(scenario: BearingScenario, index: int, setup: ControllerSetup | None = None) -> AxisRun:
+    """One axis of the scenario with its configured controller, or with `setup` instead (the
+    same plant and noise sequence as in the run of all axes)."""
+    return run_rotor(scenario, {index: setup or scenario.axes[index].controller})[0]

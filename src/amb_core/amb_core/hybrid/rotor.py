@@ -1,10 +1,10 @@
-"""All axes of a bearing scenario as one simulated rotor: the plant the graph's plant_sim node
-runs. The axes are decoupled (each with its reduced mass, paper 002 §II), so the rotor is one
-AxisPlant and one AxisSensors per axis, stepped together; this is the seam where a coupled
-rigid-rotor model would replace the per-axis plants.
+"""The axes of a bearing scenario as one simulated rotor: the plant of the offline loop and of
+the graph's plant_sim node. The axes are decoupled (each with its reduced mass, paper 002 §II),
+so the rotor is one AxisPlant and one AxisSensors per axis, stepped together; this is the seam
+where a coupled rigid-rotor model would replace the per-axis plants.
 
-Axis i uses exactly the plant and the noise sequence of `closed_loop.run_axis(scenario, i)`, so
-a lockstep graph run equals the offline run of every axis.
+Axis i always draws the noise sequence of seed `scenario.axis_seed(i)`, whichever other axes run
+beside it, so a run of one axis equals that axis in the run of all.
 """
 from __future__ import annotations
 
@@ -13,24 +13,23 @@ from .scenario import BearingScenario
 from .sensors import AxisSensors
 
 
-def axis_plant(scenario: BearingScenario, index: int) -> tuple[AxisPlant, AxisSensors]:
-    """The plant and the sensors of axis `index`, as every loop of the scenario builds them."""
-    plant = AxisPlant(scenario.axes[index].axis, scenario.sample_time, scenario.plant_substeps)
-    return plant, AxisSensors(scenario.noise, scenario.axis_seed(index))
-
-
 class DecoupledRotor:
-    def __init__(self, scenario: BearingScenario):
+    def __init__(self, scenario: BearingScenario, indices=None):
         self.scenario = scenario
-        parts = [axis_plant(scenario, i) for i in range(len(scenario.axes))]
-        self.plants = [p for p, _ in parts]
-        self.sensors = [s for _, s in parts]
+        self.indices = list(range(len(scenario.axes))) if indices is None else list(indices)
+        self.plants = [AxisPlant(scenario.axes[i].axis, scenario.sample_time, scenario.plant_substeps)
+                       for i in self.indices]
+        self.sensors = [AxisSensors(scenario.noise, scenario.axis_seed(i)) for i in self.indices]
         self.samples = 0
 
     @property
     def state_names(self) -> list[str]:
         """'<axis>/<state>' for every axis, in the order of true_state()."""
-        return [f"{a.key}/{name}" for a in self.scenario.axes for name in STATE_NAMES]
+        return [f"{self.scenario.axes[i].key}/{name}" for i in self.indices for name in STATE_NAMES]
+
+    def samples_now(self) -> list[AxisSample]:
+        """What each axis's sensors would read now without noise."""
+        return [p.sample() for p in self.plants]
 
     def readings(self) -> list[AxisSample]:
         """What the sensors report now, one per axis (draws each axis's noise of this sample)."""
@@ -39,10 +38,14 @@ class DecoupledRotor:
     def true_state(self) -> list[float]:
         return [v for p in self.plants for v in p.true_state()]
 
+    def disturbance(self) -> float:
+        """The disturbance force [N] of this sample, on every axis."""
+        return self.scenario.test.disturbance_at(self.samples * self.scenario.sample_time)
+
     def step(self, commands) -> None:
         """Hold the converter commands u* [V] (one per axis) over one sample, with the scenario's
         disturbance force of this sample."""
-        force = self.scenario.test.disturbance_at(self.samples * self.scenario.sample_time)
+        force = self.disturbance()
         for plant, u in zip(self.plants, commands):
             plant.step(u, force)
         self.samples += 1
