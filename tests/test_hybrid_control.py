@@ -247,16 +247,21 @@ def test_sampled_lqr_cost_and_gain():
 @pytest.mark.parametrize("make", [cd.funnel_design, cd.butterworth_design, cd.optimal_design],
                          ids=["funnel", "butterworth", "lqr"])
 def test_reduced_observer_poles(make):
+    """§IV-B as `observer_poles` reads it: the speed error decays at 3 times the real part of the
+    dominant pair, the converter-voltage error at the converter's own 1/T_VSC, uncoupled."""
     design = make(HB, TS)
     s_dominant = cd.dominant_pair(design.feedback.continuous.poles)
-    expected = 3 * s_dominant.real + 1j * s_dominant.imag       # §IV-B: real part x3, imaginary kept
+    error_matrix = np.diag([3 * s_dominant[0].real, -1 / T_T])
     # eq. (52a) partition by hand: x1 = (x, B_x) rows/cols 0, 2; x2 = (v, u) rows/cols 1, 3
     A12, A22 = A_HAND[np.ix_([0, 2], [1, 3])], A_HAND[np.ix_([1, 3], [1, 3])]
     L = np.array(design.observer.continuous_gain)
-    assert_same_poles(np.linalg.eigvals(A22 - L @ A12), expected)
+    np.testing.assert_allclose(A22 - L @ A12, error_matrix, rtol=1e-9, atol=1e-9 * abs(error_matrix).max())
+    # L by hand: v̂ corrected by ẋ - v̂ with gain 3 |Re s_1|; û not corrected at all (second row 0)
+    np.testing.assert_allclose(L, [[-3 * s_dominant[0].real, 0.0], [0.0, 0.0]], atol=1e-9)
     Phi12, Phi22 = PHI[np.ix_([0, 2], [1, 3])], PHI[np.ix_([1, 3], [1, 3])]
     L_d = np.array(design.observer.discrete.gain)
-    assert_same_poles(np.linalg.eigvals(Phi22 - L_d @ Phi12), np.exp(expected * TS))
+    np.testing.assert_allclose(Phi22 - L_d @ Phi12, np.diag(np.exp(np.diag(error_matrix) * TS)), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(L_d[1], 0.0, atol=1e-9)
     # eq. (52c, d): x1 from (x, B_meas)
     x, b_x = 3e-6, 0.01
     np.testing.assert_allclose(np.array(design.observer.discrete.measurement_to_x1) @ (x, b_x + K_X / K_B * x),
@@ -293,6 +298,8 @@ def test_other_design_errors():
         cd.reduced_observer_design(HB, [-300.0], TS)
     with pytest.raises(cd.DesignError, match="Nyquist"):
         cd.reduced_observer_design(HB, [-300 + 2e5j, -300 - 2e5j], TS)
+    with pytest.raises(cd.DesignError, match="must be real"):
+        cd.reduced_observer_design(HB, [-300 + 200j, -300 - 200j], TS)
     with pytest.raises(cd.DesignError, match="5 state weights"):
         cd.lqr_design(HB, TS, state_weights=(1, 1, 1, 1))
     with pytest.raises(cd.DesignError, match="'SO' or 'AO'"):

@@ -32,7 +32,8 @@ controllers:
     filter_damping: 0.7
     flux_density_limit: 0.35
   # §IV, Fig. 8: integral state-space control (eqs. 49-51) with the reduced observer (eqs. 52-57),
-  # observer poles at 3x the real part of the dominant pair
+  # reduced observer: speed error pole at 3x the real part of the dominant pair, converter voltage
+# error pole at -1/T_VSC (the converter's own; see control_design.observer_poles)
   ss_funnel:                   # §IV-C, eq. (58): d = 0.4, omega0 d = 113 1/s
     kind: state_space
     placement: funnel

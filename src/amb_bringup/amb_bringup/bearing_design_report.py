@@ -2,11 +2,18 @@
 (paper 002 eqs. 36-38, Table II) and the coil figures the controllers are designed with."""
 from __future__ import annotations
 
+import dataclasses
 import json
 
+from amb_core.config import ConfigError
+from amb_core.hybrid.control_design import CascadeDesign
 from amb_core.hybrid.rig import BearingRig, load_bearing_rig
+from amb_core.hybrid.setups import design_axis_controller, load_controller_setups
 
+from .cli_paths import repo_root
 from .tables import format_table
+
+DEFAULT_SAMPLE_TIME = 31.25e-6   # the paper 002 scenarios' 32 kHz
 
 
 def axis_figures(rig: BearingRig) -> list[dict]:
@@ -24,11 +31,51 @@ def axis_figures(rig: BearingRig) -> list[dict]:
     return out
 
 
+def plain(value):
+    """Design dataclasses as JSON: complex numbers as [re, im]."""
+    if dataclasses.is_dataclass(value):
+        return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, complex):
+        return [value.real, value.imag]
+    return value
+
+
+def controller_designs(rig: BearingRig, args) -> list[dict]:
+    """The setup `args.setup` designed on every axis of the rig at `args.sample_time`."""
+    path = args.setups or repo_root() / "config" / "setups" / "bearing_control.yaml"
+    setups = load_controller_setups(path)
+    if args.setup not in setups:
+        raise ConfigError(path, "controllers", f"has no setup {args.setup!r}; it has {', '.join(setups)}")
+    sample_time = args.sample_time or DEFAULT_SAMPLE_TIME
+    return [{"axis": axis.name, "setup": args.setup, "kind": setups[args.setup].kind, "sample_time_s": sample_time,
+             "design": design_axis_controller(setups[args.setup], axis.design_model(), sample_time)} for axis in rig.axes]
+
+
+def print_controller(d: dict) -> None:
+    design = d["design"]
+    print(f"\n{d['axis']}: {d['setup']} ({d['kind']}), Ts = {d['sample_time_s'] * 1e6:g} us")
+    if isinstance(design, CascadeDesign):
+        o, i = design.outer, design.inner
+        print(f"  outer PIDT2, eq. (41): K_px = {o.proportional:.5g}, T_i = {o.reset_time:.4g} s, T_d = {o.rate_time * 1e3:.4g} ms, "
+              f"T_f = {o.filter_time * 1e3:.4g} ms, D_f = {o.filter_damping:.3g}")
+        print(f"  inner PI: K_p = {i.proportional:.5g}, T_n = {i.reset_time * 1e3:.4g} ms")
+        return
+    for name, gains in (("continuous", design.feedback.continuous), ("discrete", design.feedback.discrete)):
+        k0 = ", ".join(f"{v:.5g}" for v in gains.state_gain)
+        print(f"  {name}: K_0 = ({k0}), K_I = {gains.integral_gain:.5g}; poles "
+              + ", ".join(f"{complex(p):.5g}" for p in gains.poles))
+    print("  reduced observer poles: " + ", ".join(f"{complex(p):.5g}" for p in design.observer.continuous_poles))
+
+
 def main(args) -> int:
     rig = load_bearing_rig(args.rig)
     figures = axis_figures(rig)
+    designs = controller_designs(rig, args) if args.setup else []
     if args.json:
-        print(json.dumps({"rig": rig.name, "bearing": rig.bearing, "axes": figures}, indent=2))
+        print(json.dumps({"rig": rig.name, "bearing": rig.bearing, "axes": figures,
+                          "controllers": [{**d, "design": plain(d["design"])} for d in designs]}, indent=2))
         return 0
     rows = [[f["axis"], f["k_i_n_per_a"], f["k_x_n_per_m"] / 1e3, f["k_B_n_per_t"], f["bias_flux_density_t"],
              f["inductance_h"] * 1e3, f["coil_time_constant_s"] * 1e3, f["hall_position_gain_t_per_m"]] for f in figures]
@@ -39,4 +86,6 @@ def main(args) -> int:
         if "k_B_printed_formula_n_per_t" in f:
             print(f"{f['axis']}: k_B from eq. (6) is {f['k_B_n_per_t']:.4g} N/T; Table II's printed CBa formula "
                   f"gives {f['k_B_printed_formula_n_per_t']:.4g} N/T (see docs/reproduction.md)")
+    for d in designs:
+        print_controller(d)
     return 0

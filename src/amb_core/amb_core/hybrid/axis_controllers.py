@@ -173,9 +173,12 @@ class StateSpaceController:
     x̂ = (x, v̂, B_x, û) with (x, B_x) from the measurements (eq. 52d) and (v̂, û) from the discrete
     reduced observer (eq. 57). Any gain set: funnel, Butterworth or LQR.
 
-    The observer is fed the clamped u*, the command the converter really receives. It starts with
-    x̂2 = 0 (shaft at rest, no voltage) at the first sample after `reset()`. The coil current is
-    not used. Eq. (57) has no force input, so a constant external force biases v̂ and û; the
+    The observer is fed the clamped u*, the command the converter really receives: with the
+    observer poles of `control_design.observer_poles` the estimate û is the converter model's
+    response to that command (the second row of L is zero), so an unclamped u* would make û
+    wrong whenever the converter limits. It starts with x̂2 = 0 (shaft at rest, no voltage) at the
+    first sample after `reset()`. The coil current is not used. Eq. (57) has no force input, so a
+    constant external force F biases v̂ (by -F / (m_r l_v), l_v the speed correction gain); the
     integral state removes the resulting position error.
     """
 

@@ -441,13 +441,36 @@ def dominant_pair(poles) -> np.ndarray:
     return np.array([complex(s.real, abs(s.imag)), complex(s.real, -abs(s.imag))])
 
 
-def observer_poles(controller_poles, real_part_factor: float = 3.0) -> np.ndarray:
-    """§IV-B: the controller's dominant pair s_1/2 with a `real_part_factor` (3) times larger real
-    part. The imaginary part is kept, so the observer error decays 3 times faster with the same
-    oscillation frequency; a real dominant pole gives a double real observer pole."""
+def observer_poles(controller_poles, vsc_delay: float, real_part_factor: float = 3.0) -> np.ndarray:
+    """§IV-B, one real pole per observed state of x2 = (v, u): (speed error pole, converter-voltage
+    error pole) for `reduced_observer_design`.
+
+    Speed: `real_part_factor` (3) times the real part of the controller's dominant pair s_1/2, the
+    paper's "three times larger real part", so v̂ settles faster than the controlled shaft.
+    Converter voltage: -1/T_VSC, the converter's own pole, so û settles as fast as u itself.
+
+    Why not the literal pair 3 Re{s_1/2} ± j Im{s_1/2} for (v, u): the paper's criterion is that the
+    observer settle faster than what it observes, and the pair lets the û error decay at ~3 Re{s_1}
+    (339 1/s for the funnel), 60 times slower than the converter itself (1/T_VSC = 21,277 1/s). A
+    complex pair also needs an error matrix that couples the v and u errors, and a placement routine
+    picks that coupling by the units (python-control gives [[-339, -259], [259, -339]] with v in
+    m/s and u in V). The observer-based compensator of Fig. 8 then has an unstable pole (z = 1.67,
+    s = +16,400 1/s, funnel): u* -> û -> u* is a positive loop, through the feedback's
+    K_u ≈ -0.93 for the funnel and Butterworth designs. The loop broken at u* passes within 3e-4
+    of -1 (LQR: 1e-3) and is stable only for plant errors of 0.04 % in p w A_delta or V_VSC,
+    0.1 % in k_x or k_B, 0.2 % in R_Cu or L_h, or an eddy lag below 6 µs (LQR: about 4 times
+    more); the continuous design with the continuous L behaves alike, so the discretisation is not
+    the cause. With the two real poles here the compensator is stable, the loop stays 0.39
+    (funnel), 0.32 (Butterworth) and 0.96 (LQR) from -1, and any one of k_x, k_B, R_Cu, L_h,
+    p w A_delta, V_VSC, T_VSC may be off by 25 % either way (Butterworth, the least tolerant: k_B
+    0.67-1.47, V_VSC from 0.70), an eddy lag of several ms included (tests/test_hybrid_robustness.py). Since û then does not
+    depend on the measurements, the feedback K_u û acts inside the controller and no longer on the
+    plant, which also removes the funnel's sensitivity to V_VSC that exact state feedback has.
+    The imaginary part of s_1/2 has no meaning for a single state's error and is dropped."""
     _require_positive("observer real-part factor", real_part_factor)
-    pair = dominant_pair(controller_poles)
-    return real_part_factor * pair.real + 1j * pair.imag
+    _require_positive("converter delay T_VSC", vsc_delay)
+    speed = real_part_factor * dominant_pair(controller_poles)[0].real
+    return np.array([complex(speed), complex(-1.0 / vsc_delay)])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -550,32 +573,44 @@ def partition_input(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def reduced_observer_design(model: AxisDesignModel, poles, sample_time: float) -> ReducedObserverDesign:
-    """L with eig(A22 - L A12) = poles (eq. 55) and its discrete counterpart.
+    """L with A22 - L A12 = diag(poles) (eq. 55) and its discrete counterpart; `poles` are real,
+    (speed error pole, converter-voltage error pole), see `observer_poles`.
+
+    Each of v̂ and û gets its own error pole and the errors stay uncoupled: e_v' = p_v e_v,
+    e_u' = p_u e_u. With two virtual outputs for two states (A12 = diag(1, 1/(p w A_delta)) is
+    invertible) eq. (55) fixes L completely once the error matrix is chosen, L = (A22 - diag(p)) A12^-1;
+    a pole list alone would leave the coupling to the placement routine. For p_u = -1/T_VSC the
+    second row of L is zero: û is the converter model's response to u*, not corrected by B_x.
 
     Discrete analogue of eqs. (53)-(57) on the ZOH model (Φ, Γ): the virtual output is
-    x1[k+1] - Φ11 x1[k] - Γ1 u*[k] = Φ12 x2[k], the error e2[k+1] = (Φ22 - L Φ12) e2[k], and with
-    x̄2 = x̂2 - L x1 the observer needs no x1[k+1]:
+    x1[k+1] - Φ11 x1[k] - Γ1 u*[k] = Φ12 x2[k], the error e2[k+1] = (Φ22 - L Φ12) e2[k] with
+    Φ22 - L Φ12 = diag(exp(p T_s)), and with x̄2 = x̂2 - L x1 the observer needs no x1[k+1]:
         x̄2[k+1] = (Φ22 - L Φ12) x̄2[k] + [Φ21 - L Φ11 + (Φ22 - L Φ12) L] x1[k] + (Γ2 - L Γ1) u*[k].
     """
     _require_positive("sample time", sample_time)
     A, B, _ = state_space_model(model)
     C_o = hall_output_matrix(model)
     s = check_pole_set(poles, 2, "the reduced observer", sample_time)
+    if np.any(s.imag != 0.0):
+        raise DesignError(f"reduced observer poles must be real, one per observed state (v, u), got "
+                          f"{', '.join(_fmt(p) for p in s)}: a complex pair would couple the speed and voltage errors")
+    s = s.real                                         # real poles keep the caller's order (v, u)
     _, A12, _, A22 = partition(A)
     check_hautus(A22, None, A12, "reduced observer pair (A22, A12)")
-    L_c = _place(A22.T, A12.T, s).T
+    L_c = (A22 - np.diag(s)) @ np.linalg.inv(A12)
     Phi, Gamma = zoh(A, B, sample_time)
     Phi11, Phi12, Phi21, Phi22 = partition(Phi)
     Gamma1, Gamma2 = partition_input(Gamma)
-    L_d = _place(Phi22.T, Phi12.T, np.exp(s * sample_time)).T
-    F = Phi22 - L_d @ Phi12
+    if _rank(Phi12) < 2:
+        raise DesignError("the sampled model gives no one-sample information on v and u (Φ12 is singular)")
+    F = np.diag(np.exp(s * sample_time))
+    L_d = (Phi22 - F) @ np.linalg.inv(Phi12)
     G = Phi21 - L_d @ Phi11 + F @ L_d
     H = Gamma2 - L_d @ Gamma1
     discrete = DiscreteReducedObserver(_matrix_tuple(L_d), _matrix_tuple(F), _matrix_tuple(G),
                                        tuple(float(v) for v in H), _matrix_tuple(np.linalg.inv(C_o)),
-                                       tuple(complex(v) for v in np.linalg.eigvals(F)))
-    continuous_poles = tuple(complex(v) for v in np.linalg.eigvals(A22 - L_c @ A12))
-    return ReducedObserverDesign(_matrix_tuple(L_c), continuous_poles, discrete, sample_time)
+                                       tuple(complex(v) for v in np.diag(F)))
+    return ReducedObserverDesign(_matrix_tuple(L_c), tuple(complex(v) for v in s), discrete, sample_time)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -584,8 +619,9 @@ def reduced_observer_design(model: AxisDesignModel, poles, sample_time: float) -
 
 def state_space_design(model: AxisDesignModel, sample_time: float, feedback: StateFeedbackDesign,
                        observer_real_part_factor: float = 3.0) -> StateSpaceDesign:
-    """The feedback with the reduced observer placed from its continuous dominant pair (§IV-B)."""
-    poles = observer_poles(feedback.continuous.poles, observer_real_part_factor)
+    """The feedback with the reduced observer of `observer_poles` (§IV-B): v̂ from the continuous
+    dominant pair, û at the converter's pole."""
+    poles = observer_poles(feedback.continuous.poles, model.vsc_delay, observer_real_part_factor)
     return StateSpaceDesign(feedback, reduced_observer_design(model, poles, sample_time))
 
 
