@@ -18,7 +18,7 @@ METRIC_COLUMNS = [
     ("axis", "axis"), ("controller", "controller"), ("stable", "stable"), ("step_overshoot_pct", "overshoot [%]"),
     ("step_settling_ms", "settle 2% [ms]"), ("steady_state_error_um", "ss err [um]"),
     ("disturbance_peak_um", "dist peak [um]"), ("disturbance_settling_ms", "dist settle [ms]"),
-    ("rms_voltage_v", "rms u* [V]"), ("peak_voltage_v", "peak u* [V]"),
+    ("rms_voltage_v", "rms u* [V]"), ("peak_voltage_v", "peak u* [V]"),   # both after the force step
     ("high_frequency_voltage_pct", f"u* > {HIGH_FREQUENCY_HZ / 1e3:g} kHz [%]"),
 ]
 

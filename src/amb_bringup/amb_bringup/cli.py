@@ -130,7 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--out", help="bag path (default runs/demo.mcap)")
     m.set_defaults(func=cmd_demo, estimator="ekf_saturation", free_running=None, realtime_priority=0, tick_spin=0.0)
 
-    r = sub.add_parser("reproduce", help="print our figures beside paper 000's (Table 2, lift-up minimum angles)")
+    r = sub.add_parser("reproduce", help="print our figures beside the papers' (paper 000 Table 2 and lift-up minima, paper 002 Tables I and II)")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_reproduce)
 

@@ -1,4 +1,5 @@
-"""`amb-hil reproduce`: our figures beside paper 000's (Appendix B Table 2, §4 lift-up minima)."""
+"""`amb-hil reproduce`: our figures beside paper 000's (Appendix B Table 2, §4 lift-up minima) and
+paper 002's (Tables I and II)."""
 from __future__ import annotations
 
 import dataclasses

@@ -29,7 +29,7 @@ class AxisMetrics:
     disturbance_settling_ms: float    # back into +-2% of the step size around the command
     final_error_um: float             # at the end of the run
     rms_voltage_v: float              # of the command u* after the force step
-    peak_voltage_v: float             # largest |u*| of the run
+    peak_voltage_v: float             # largest |u*| after the force step (the actuator effort of Figs. 10, 12)
     high_frequency_voltage_pct: float  # share of the (mean-free) u* power above HIGH_FREQUENCY_HZ after the force step
 
     def as_dict(self) -> dict:
@@ -72,6 +72,6 @@ def axis_metrics(run: AxisRun, test: AxisTest, duration: float, clearance: float
         disturbance_settling_ms=settling_time(t[after], x[after], test.reference, band) * 1e3,
         final_error_um=final_error * 1e6,
         rms_voltage_v=float(np.sqrt(np.mean(u[after] ** 2))),
-        peak_voltage_v=float(np.max(np.abs(u))),
+        peak_voltage_v=float(np.max(np.abs(u[after]))),
         high_frequency_voltage_pct=high_frequency_share(u[after], dt, HIGH_FREQUENCY_HZ),
     )
