@@ -4,6 +4,7 @@ filter's gain is the limit of the time-varying one."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from filterpy.kalman import KalmanFilter
 
 from amb_core.amplifier import AmplifierMode
@@ -102,3 +103,12 @@ def test_beam_estimators_split_into_predict_and_correct_give_the_offline_step_bi
                     split.predict(u)
                 b = split.correct(y)
                 assert np.array_equal(a.state, b.state) and a.nis == b.nis, (setup, name, k)
+
+
+def test_correction_rejects_an_innovation_covariance_that_is_not_positive_definite():
+    """The one factorisation of S is also the check: an indefinite S raises rather than giving a gain."""
+    C = np.array([[1.0, 0.0], [0.0, 1.0]])
+    ekf = ExtendedKalmanFilter(lambda x, u: (x, np.eye(2)), lambda x: (C @ x, C), np.eye(2),
+                               np.diag([1.0, -3.0]), np.zeros(2), np.eye(2))   # S = P + Rd = diag(2, -2)
+    with pytest.raises(np.linalg.LinAlgError):
+        ekf.correct(np.zeros(2))

@@ -2,12 +2,19 @@
 
 `ExtendedKalmanFilter` is model-agnostic: it takes a discrete process `propagate(x, u) ->
 (x_next, F)` and a measurement `observe(x) -> (y_hat, C)`, both with their Jacobians.
-Numerics: the gain and the NIS come from linear solves with S (never an explicit S^-1), after a
-Cholesky factorisation that rejects an S that is not positive definite; the covariance update
-uses the Joseph form, which keeps P symmetric positive definite in floating point (eq. (21)'s
-(I - K C) P does not). numpy's solve is used rather than scipy's cho_solve: for the 1x1 to 3x3
-S here scipy's argument checking outweighed the arithmetic (profiled; bench/beam_step_cost.py
-times the filter).
+Numerics: the gain and the NIS come from one Cholesky factorisation of S and solves with it
+(never an explicit S^-1); the factorisation rejects an S that is not positive definite. The
+covariance update uses the Joseph form, which keeps P symmetric positive definite in floating
+point (eq. (21)'s (I - K C) P does not).
+
+Speed: the matrices are 1x1 to 4x4, so every numpy call costs its fixed overhead, not its
+arithmetic, and the correction lies on the node graph's critical path. Hence LAPACK's dposv
+(factorise and solve in one call, through scipy's thin wrapper) instead of
+np.linalg.cholesky + np.linalg.solve, whose Python-level checks and error-state handling cost
+about 6 and 7 us per call against about 2 us for dposv on this machine (3x3 S); scipy's
+cho_factor/cho_solve wrap the same routines behind argument checks of about 9 and 13 us.
+And ndarray.dot rather than the @ operator: on 4x4 operands dot took 0.7-1.1 us against
+1.5-2 us for matmul (numpy 2.4; bench/beam_step_cost.py times the filter).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
 linearised estimator of paper 000 §4), in deviations from an operating point.
@@ -17,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dposv
 
 
 @dataclass(frozen=True)
@@ -47,6 +55,9 @@ class ExtendedKalmanFilter(_PredictCorrect):
         self.x = np.array(x0, dtype=float)
         self.P = np.array(P0, dtype=float)
         self._eye = np.eye(self.x.size)
+        # right-hand sides [C P | e]^T of the solve with S, one row per column; filled in place
+        # (two slice assignments cost less than np.column_stack)
+        self._rhs = np.empty((self.x.size + 1, self.Rd.shape[0]))
 
     def predict(self, u_prev) -> None:
         """x[k|k-1], P[k|k-1] from x[k-1|k-1] and the command held over the sample, eqs. (17)-(18).
@@ -55,24 +66,28 @@ class ExtendedKalmanFilter(_PredictCorrect):
         self._first = False
         x_pred, F = self.propagate(self.x, u_prev)
         self.x = np.asarray(x_pred, dtype=float)
-        self.P = F @ self.P @ F.T + self.Qd
+        self.P = F.dot(self.P).dot(F.T) + self.Qd
 
     def correct(self, y) -> Estimate:
         """x[k|k], P[k|k] from the measurement of sample k, eqs. (19)-(21)."""
         self._first = False
         y_hat, C = self.observe(self.x)
         e = np.asarray(y, dtype=float) - y_hat
-        PCt = self.P @ C.T
-        S = C @ PCt + self.Rd
-        np.linalg.cholesky(S)                                     # LinAlgError unless S > 0
-        # one factorisation of S for both the gain and the NIS: S^-1 [C P | e]
-        solved = np.linalg.solve(S, np.column_stack([PCt.T, e]))
+        PCt = self.P.dot(C.T)
+        S = C.dot(PCt) + self.Rd
+        # one factorisation of S for the check, the gain and the NIS: S^-1 [C P | e]
+        rhs = self._rhs
+        rhs[:-1] = PCt
+        rhs[-1] = e
+        _, solved, info = dposv(S, rhs.T, lower=1)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"innovation covariance S is not positive definite (dposv info {info})")
         K = solved[:, :-1].T                                      # P C^T S^-1 (S symmetric), eq. (20)
-        self.x = self.x + K @ e
-        I_KC = self._eye - K @ C
-        P = I_KC @ self.P @ I_KC.T + K @ self.Rd @ K.T            # Joseph form of eq. (21)
+        self.x = self.x + K.dot(e)
+        I_KC = self._eye - K.dot(C)
+        P = I_KC.dot(self.P).dot(I_KC.T) + K.dot(self.Rd).dot(K.T)   # Joseph form of eq. (21)
         self.P = 0.5 * (P + P.T)
-        nis = float(e @ solved[:, -1])
+        nis = float(e.dot(solved[:, -1]))
         return Estimate(self.x.copy(), self.P.copy(), e, nis)
 
 
