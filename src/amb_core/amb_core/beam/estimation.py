@@ -57,8 +57,9 @@ class BeamEstimator:
         eye = np.eye(len(model.state_names))
 
         def propagate(x, u):
-            A, _ = model.jacobians(x, u)
-            return x + dt * np.asarray(model.derivative(x, u)), eye + dt * A
+            xs, us = x.tolist(), u.tolist()     # Python floats: see models.py
+            A, _ = model.jacobians(xs, us)
+            return x + dt * np.asarray(model.derivative(xs, us)), eye + dt * A
 
         self.filter = ExtendedKalmanFilter(propagate, model.output_with_jacobian, *sampled_noise(Q, design.R, dt), x0, P0)
 
@@ -85,4 +86,4 @@ class BeamEstimator:
         x = est.state
         y, C = self._to_design.output_with_jacobian(x)
         T = flux_to_current_transform(C)
-        return Estimate(np.array([x[0], x[1], y[1], y[2]]), T @ est.covariance @ T.T, est.innovation, est.nis)
+        return Estimate(np.array([x[0], x[1], y[1], y[2]]), T.dot(est.covariance).dot(T.T), est.innovation, est.nis)

@@ -7,7 +7,11 @@ currents are inputs: x = (theta, theta_dot).
 
 Both take a magnetic circuit (saturating or ideal iron), so the "saturation" and "classical"
 EKFs and the plant share one set of equations. Inner loops are plain Python floats: these run
-once per RK4 stage in the plant, which is the hot path of every simulation.
+once per RK4 stage in the plant, which is the hot path of every simulation, and once or twice
+per EKF sample. The per-sample functions turn a numpy state into Python floats first
+(`_floats`; `derivative`, called per RK4 stage, leaves that to its caller): arithmetic on numpy
+float64 scalars gives the same IEEE results but costs several times as much per operation
+(output_with_jacobian on an ndarray state: 6.8 us, on its tolist(): 2 us, measured).
 """
 from __future__ import annotations
 
@@ -20,6 +24,11 @@ from .rig import BeamRig
 
 FLUX_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]")
 ANGLE_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]")
+
+
+def _floats(v):
+    """A state or input as Python floats (see the module docstring)."""
+    return v.tolist() if isinstance(v, np.ndarray) else v
 
 
 def pole_fluxes(rig: BeamRig, circuit, theta: float, currents) -> tuple[float, float]:
@@ -84,7 +93,8 @@ class FluxStateModel:
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         """(df/dx, df/du) at (x, u), analytic."""
-        theta, _, phi1, phi2 = x
+        u = _floats(u)
+        theta, _, phi1, phi2 = _floats(x)
         r = self.rig.arm_length
         l1, l2 = self.rig.gaps(theta)
         A = np.zeros((4, 4))
@@ -115,11 +125,12 @@ class FluxStateModel:
 
     def output_with_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(y, dy/dx) at x from one evaluation of eq. (13) per coil (the EKF needs both)."""
+        theta, _, phi1, phi2 = _floats(x)
         r = self.rig.arm_length
-        l1, l2 = self.rig.gaps(x[0])
-        i1, d1_dphi, d1_dl = self.circuit.current_partials(x[2], l1)
-        i2, d2_dphi, d2_dl = self.circuit.current_partials(x[3], l2)
-        return (np.array([x[0], i1, i2]),
+        l1, l2 = self.rig.gaps(theta)
+        i1, d1_dphi, d1_dl = self.circuit.current_partials(phi1, l1)
+        i2, d2_dphi, d2_dl = self.circuit.current_partials(phi2, l2)
+        return (np.array([theta, i1, i2]),
                 np.array([[1.0, 0.0, 0.0, 0.0],
                           [d1_dl * r, 0.0, d1_dphi, 0.0],
                           [-d2_dl * r, 0.0, 0.0, d2_dphi]]))
@@ -152,13 +163,15 @@ class AngleStateModel:
         return pole_fluxes(self.rig, self.circuit, theta, self.realised_currents(u))
 
     def derivative(self, x, u) -> list[float]:
-        l1, l2 = self.rig.gaps(x[0])
+        theta, theta_dot = x
+        l1, l2 = self.rig.gaps(theta)
         i1, i2 = self.realised_currents(u)
         b1 = self.circuit.flux_density(i1, l1)
         b2 = self.circuit.flux_density(i2, l2)
-        return [x[1], self._k * (b2 * b2 - b1 * b1)]
+        return [theta_dot, self._k * (b2 * b2 - b1 * b1)]
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        x, u = _floats(x), _floats(u)
         r = self.rig.arm_length
         l1, l2 = self.rig.gaps(x[0])
         i1, i2 = self.realised_currents(u)
