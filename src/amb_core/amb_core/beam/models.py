@@ -61,12 +61,19 @@ class FluxStateModel:
         self._udc = rig.dc_link_voltage
         self._res = rig.coil_resistance
         self._i_lo, self._i_hi = rig.current_range
+        # coil_voltage(command, current): the voltage the amplifier puts on a coil for one command
+        # (eq. (11) limit included). Chosen once: comparing against an AmplifierMode member costs
+        # 0.1 us (enum attribute lookup, Python 3.11), a third of the call, twice per RK4 stage.
+        self._current_loop = amplifier is AmplifierMode.CURRENT
+        self.coil_voltage = self._loop_voltage if self._current_loop else self._input_voltage
 
-    def coil_voltage(self, command: float, current: float) -> float:
-        """Voltage the amplifier puts on a coil for one command (eq. (11) limit included)."""
-        if self.amplifier is AmplifierMode.CURRENT:
-            i_ref = limited_current_reference(command, self._i_lo, self._i_hi)
-            return limited_voltage(self._kc * (i_ref - current), self._udc)
+    def _loop_voltage(self, command: float, current: float) -> float:
+        """`coil_voltage` of the proportional current loop: u = K_c (i_r - i), eq. (11) limit."""
+        i_ref = limited_current_reference(command, self._i_lo, self._i_hi)
+        return limited_voltage(self._kc * (i_ref - current), self._udc)
+
+    def _input_voltage(self, command: float, current: float) -> float:
+        """`coil_voltage` of the voltage amplifier: the command itself, eq. (11) limit."""
         return limited_voltage(command, self._udc)
 
     def currents(self, x) -> tuple[float, float]:
@@ -81,14 +88,15 @@ class FluxStateModel:
         voltages of the state it integrates from without evaluating the circuit again."""
         theta, theta_dot, phi1, phi2 = x
         l1, l2 = self.rig.gaps(theta)
-        i1 = self.circuit.current(phi1, l1)
-        i2 = self.circuit.current(phi2, l2)
-        v1 = self.coil_voltage(u[0], i1)
-        v2 = self.coil_voltage(u[1], i2)
+        current, coil_voltage, res, inv_turns = self.circuit.current, self.coil_voltage, self._res, self._inv_turns
+        i1 = current(phi1, l1)
+        i2 = current(phi2, l2)
+        v1 = coil_voltage(u[0], i1)
+        v2 = coil_voltage(u[1], i2)
         return ([theta_dot,
                  self._torque_per_flux2 * (phi2 * phi2 - phi1 * phi1),
-                 (v1 - self._res * i1) * self._inv_turns,
-                 (v2 - self._res * i2) * self._inv_turns],
+                 (v1 - res * i1) * inv_turns,
+                 (v2 - res * i2) * inv_turns],
                 (i1, i2), (v1, v2))
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
@@ -104,7 +112,7 @@ class FluxStateModel:
         A[1, 3] = 2.0 * self._torque_per_flux2 * phi2
         for k, (phi, gap, dl_dtheta) in enumerate(((phi1, l1, r), (phi2, l2, -r))):
             i, di_dphi, di_dl = self.circuit.current_partials(phi, gap)
-            if self.amplifier is AmplifierMode.CURRENT:
+            if self._current_loop:
                 i_ref = limited_current_reference(u[k], self._i_lo, self._i_hi)
                 slope = limited_voltage_slope(self._kc * (i_ref - i), self._udc)
                 dv_di = -self._kc * slope

@@ -27,14 +27,18 @@ class BeamSample:
 
 
 def _rk4(f, x, u, h, k1):
-    """One classical RK4 step of dx/dt = f(x, u); k1 = f(x, u) is given by the caller."""
-    x2 = [a + 0.5 * h * b for a, b in zip(x, k1)]
+    """One classical RK4 step of dx/dt = f(x, u); k1 = f(x, u) is given by the caller.
+    (0.5 * h) and (h / 6.0) are formed once: the products are evaluated left to right anyway,
+    so the result is the same to the bit."""
+    hh = 0.5 * h
+    x2 = [a + hh * b for a, b in zip(x, k1)]
     k2 = f(x2, u)
-    x3 = [a + 0.5 * h * b for a, b in zip(x, k2)]
+    x3 = [a + hh * b for a, b in zip(x, k2)]
     k3 = f(x3, u)
     x4 = [a + h * b for a, b in zip(x, k3)]
     k4 = f(x4, u)
-    return [a + h / 6.0 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
+    h6 = h / 6.0
+    return [a + h6 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
 
 
 class BeamPlant:
@@ -54,6 +58,10 @@ class BeamPlant:
         self.state = [0.0, 0.0, 0.0, 0.0]
         self._voltages = (0.0, 0.0)
         self._currents = (0.0, 0.0)
+        # read once: _stop runs after every RK4 substep, where the lookups through the rig
+        # cost half of its time (0.8 -> 0.4 us, measured)
+        self._unipolar, self._limit = rig.unipolar, rig.touchdown_angle
+        self._restitution, self._pole_area = rig.touchdown_restitution, rig.magnet.pole_area
 
     def reset(self, theta: float, theta_dot: float = 0.0) -> None:
         """At angle theta with both coils carrying the bias current i0 (the amplifiers already on)."""
@@ -66,18 +74,20 @@ class BeamPlant:
     def _stop(self, x: list[float]) -> list[float]:
         """Touchdown stops at +-theta_0: clamp the angle and reverse (restitution) the velocity.
         Unipolar converters: a coil current (so its flux) that reaches zero stays there."""
-        if self.rig.unipolar and len(x) == 4:
-            x[2] = max(x[2], 0.0)
-            x[3] = max(x[3], 0.0)
-        limit, e = self.rig.touchdown_angle, self.rig.touchdown_restitution
+        if self._unipolar and len(x) == 4:
+            if x[2] < 0.0:             # max(x, 0.0) without the call; -0.0 and nan stay as they are
+                x[2] = 0.0
+            if x[3] < 0.0:
+                x[3] = 0.0
+        limit = self._limit
         if x[0] > limit:
             x[0] = limit
             if x[1] > 0.0:
-                x[1] = -e * x[1]
+                x[1] = -self._restitution * x[1]
         elif x[0] < -limit:
             x[0] = -limit
             if x[1] < 0.0:
-                x[1] = -e * x[1]
+                x[1] = -self._restitution * x[1]
         return x
 
     def step(self, command) -> None:
@@ -89,22 +99,24 @@ class BeamPlant:
             self._step_ideal_source(u, h)
             return
         model = self._flux_model
-        v_sum = [0.0, 0.0]
+        f, stop = model.derivative, self._stop
+        v1_sum = v2_sum = 0.0
         for _ in range(self.substeps):
             k1, _, (v1, v2) = model.derivative_with_coils(x, u)
-            v_sum[0] += v1
-            v_sum[1] += v2
-            x = self._stop(_rk4(model.derivative, x, u, h, k1))
+            v1_sum += v1
+            v2_sum += v2
+            x = stop(_rk4(f, x, u, h, k1))
         self.state = x
-        self._voltages = (v_sum[0] / self.substeps, v_sum[1] / self.substeps)
+        self._voltages = (v1_sum / self.substeps, v2_sum / self.substeps)
         self._currents = model.currents(x)
 
     def _step_ideal_source(self, u, h) -> None:
         model = self._angle_model
         phi_start = self.state[2:]
         x = self.state[:2]
+        f, stop = model.derivative, self._stop
         for _ in range(self.substeps):
-            x = self._stop(_rk4(model.derivative, x, u, h, model.derivative(x, u)))
+            x = stop(_rk4(f, x, u, h, f(x, u)))
         phi1, phi2 = model.fluxes(x[0], u)
         n, r = self.rig.magnet.turns, self.rig.coil_resistance
         i1, i2 = model.realised_currents(u)
@@ -118,6 +130,5 @@ class BeamPlant:
         return [*self.state, *self._currents]
 
     def sample(self) -> BeamSample:
-        s = self.rig.magnet.pole_area
-        return BeamSample(self.state[0], tuple(self._currents), (self.state[2] / s, self.state[3] / s),
-                          tuple(self._voltages))
+        s = self._pole_area
+        return BeamSample(self.state[0], self._currents, (self.state[2] / s, self.state[3] / s), self._voltages)
