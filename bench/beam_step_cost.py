@@ -1,9 +1,10 @@
 """Cost of one sample of each part of the offline beam loop, and the loop's real-time factor.
 
 Prints medians over repeated batches (microseconds per call) for the plant of every amplifier
-mode, every estimator of every configuration (and its correction half alone: the estimator node
-predicts while the plant integrates, so only the correction lies on the graph's critical path),
-the LQ controller, and a whole closed-loop run
+mode, every estimator of every configuration (and its two halves: the estimator node predicts
+while the plant integrates, so only the correction lies on the graph's critical path; the
+correction is timed as the node runs it, each call right after an untimed prediction), the LQ
+controller, and a whole closed-loop run
 (simulated seconds per wall-clock second; 1.0 = real time). Baseline for scale, measured in
 the same run: one bare 4x4 numpy matrix-vector product per step.
 
@@ -44,6 +45,23 @@ def per_call_us(fn, batch=BATCH, repeats=REPEATS) -> float:
     return statistics.median(samples)
 
 
+def half_us(timed, other, batch=BATCH, repeats=REPEATS) -> float:
+    """Median over batches of one half of a filter step, each call after an untimed call of the
+    other half (predict and correct alternate as in the node; a filter that only predicted
+    would diverge)."""
+    samples = []
+    clock = time.perf_counter
+    for _ in range(repeats):
+        total = 0.0
+        for _ in range(batch):
+            other()
+            t0 = clock()
+            timed()
+            total += clock() - t0
+        samples.append(total / batch * 1e6)
+    return statistics.median(samples)
+
+
 def main() -> int:
     rig = load_beam_rig(RIG)
     rows = []
@@ -64,7 +82,9 @@ def main() -> int:
         for name in ESTIMATORS:
             est = BeamEstimator(name, d, amp, y)
             rows.append((f"estimator {name}, {setup}", per_call_us(lambda: est.step(y, u))))
-            rows.append(("  its correction alone (the graph's critical path)", per_call_us(lambda: est.correct(y))))
+            predict, correct = (lambda: est.predict(u)), (lambda: est.correct(y))
+            rows.append(("  its prediction alone (while the plant integrates)", half_us(predict, correct)))
+            rows.append(("  its correction alone (the graph's critical path)", half_us(correct, predict)))
         ctrl = make_controller(d, dataclasses.replace(load_beam_scenario(ROOT / "config" / "scenarios" / "beam_voltage.yaml"),
                                                       amplifier=amp))
         x = d.model.x_op

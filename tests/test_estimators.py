@@ -82,6 +82,25 @@ def test_predict_and_correct_halves_each_equal_filterpy_predict_and_update():
         np.testing.assert_allclose(est.state, kf.x, rtol=1e-5, atol=1e-12)
 
 
+def test_a_second_correction_without_prediction_uses_the_corrected_covariance():
+    """`predict` prepares the gain of the next correction; a correction that follows another
+    one (two measurements of one sample) must not reuse it: it is filterpy's second update."""
+    d, Ad, Bd, C, Qd, Rd = linear_beam("voltage")
+    x0, P0 = np.array([1e-3, 0.0, 1e-5, -1e-5]), np.diag([1e-6, 1e2, 1e-8, 1e-8])
+    ekf, kf = ekf_and_filterpy(Ad, Bd, C, Qd, Rd, x0, P0)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        u = rng.standard_normal(2)
+        ekf.predict(u)
+        kf.predict(u=u)
+        for _ in range(2):
+            y = C @ kf.x + rng.standard_normal(3) * np.sqrt(np.diag(Rd))
+            est = ekf.correct(y)
+            kf.update(y)
+            np.testing.assert_allclose(est.state, kf.x, rtol=1e-5, atol=1e-12)
+            np.testing.assert_allclose(est.covariance, kf.P, rtol=1e-5, atol=1e-24)
+
+
 def test_beam_estimators_split_into_predict_and_correct_give_the_offline_step_bit_for_bit():
     """What makes a lockstep graph run equal `amb-hil sim`: the node's predict-then-correct is
     the same arithmetic in the same order as the offline loop's step."""

@@ -7,14 +7,16 @@ Numerics: the gain and the NIS come from one Cholesky factorisation of S and sol
 covariance update uses the Joseph form, which keeps P symmetric positive definite in floating
 point (eq. (21)'s (I - K C) P does not).
 
-Speed: the matrices are 1x1 to 4x4, so every numpy call costs its fixed overhead, not its
-arithmetic, and the correction lies on the node graph's critical path. Hence LAPACK's dposv
-(factorise and solve in one call, through scipy's thin wrapper) instead of
-np.linalg.cholesky + np.linalg.solve, whose Python-level checks and error-state handling cost
-about 6 and 7 us per call against about 2 us for dposv on this machine (3x3 S); scipy's
-cho_factor/cho_solve wrap the same routines behind argument checks of about 9 and 13 us.
-And ndarray.dot rather than the @ operator: on 4x4 operands dot took 0.7-1.1 us against
-1.5-2 us for matmul (numpy 2.4; bench/beam_step_cost.py times the filter).
+Speed: the correction lies on the node graph's critical path, so the EKF does the part of it
+that does not need the measurement (gain, P[k|k]) in `predict`, which the node runs while the
+plant integrates. The matrices are 1x1 to 4x4, so every numpy call costs its fixed overhead,
+not its arithmetic. Hence LAPACK's dposv (factorise and solve in one call) and dpotrs (solve
+with that factor) through scipy's thin wrappers instead of np.linalg.cholesky +
+np.linalg.solve, whose Python-level checks and error-state handling cost about 6 and 7 us per
+call against about 2 us for dposv on this machine (3x3 S); scipy's cho_factor/cho_solve wrap
+the same routines behind argument checks of about 9 and 13 us. And ndarray.dot rather than
+the @ operator: on 4x4 operands dot took 0.7-1.1 us against 1.5-2 us for matmul (numpy 2.4;
+bench/beam_step_cost.py times the filter).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
 linearised estimator of paper 000 §4), in deviations from an operating point.
@@ -24,7 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dposv
+from scipy.linalg.lapack import dposv, dpotrs
 
 
 @dataclass(frozen=True)
@@ -49,46 +51,60 @@ class _PredictCorrect:
 
 
 class ExtendedKalmanFilter(_PredictCorrect):
+    """The correction's gain K and posterior covariance P[k|k] depend on x[k|k-1] and P[k|k-1]
+    only, not on the measurement: `predict` computes them at once (`_measurement_update`), so
+    that a node, which predicts while the plant integrates, is left with e, x[k|k] and the NIS
+    when the measurement arrives. A correction without a prediction before it (the first one,
+    or a second measurement of the same sample) computes them itself. Same arithmetic either
+    way."""
+
     def __init__(self, propagate, observe, Qd: np.ndarray, Rd: np.ndarray, x0, P0):
         self.propagate, self.observe = propagate, observe
         self.Qd, self.Rd = np.asarray(Qd, float), np.asarray(Rd, float)
         self.x = np.array(x0, dtype=float)
         self.P = np.array(P0, dtype=float)
         self._eye = np.eye(self.x.size)
-        # right-hand sides [C P | e]^T of the solve with S, one row per column; filled in place
-        # (two slice assignments cost less than np.column_stack)
-        self._rhs = np.empty((self.x.size + 1, self.Rd.shape[0]))
+        self._update = None             # _measurement_update() of the current (x, P), once computed
 
     def predict(self, u_prev) -> None:
-        """x[k|k-1], P[k|k-1] from x[k-1|k-1] and the command held over the sample, eqs. (17)-(18).
-        Split from `correct` so that a node can predict as soon as the command is known and
-        only correct once the measurement arrives."""
+        """x[k|k-1], P[k|k-1] from x[k-1|k-1] and the command held over the sample, eqs. (17)-(18),
+        and the measurement-independent half of the correction. Split from `correct` so that a
+        node can predict as soon as the command is known and only correct once the measurement
+        arrives."""
         self._first = False
         x_pred, F = self.propagate(self.x, u_prev)
         self.x = np.asarray(x_pred, dtype=float)
         self.P = F.dot(self.P).dot(F.T) + self.Qd
+        self._update = self._measurement_update()
+
+    def _measurement_update(self):
+        """(x, P it belongs to, y_hat, K, Cholesky factor of S, P[k|k]): eqs. (19)-(21) without
+        the measurement."""
+        y_hat, C = self.observe(self.x)
+        PCt = self.P.dot(C.T)
+        S = C.dot(PCt) + self.Rd
+        # one factorisation of S for the check, the gain and (in `correct`) the NIS
+        chol, KT, info = dposv(S, PCt.T, lower=1)                 # S^-1 C P
+        if info != 0:
+            raise np.linalg.LinAlgError(f"innovation covariance S is not positive definite (dposv info {info})")
+        K = KT.T                                                  # P C^T S^-1 (S symmetric), eq. (20)
+        I_KC = self._eye - K.dot(C)
+        P = I_KC.dot(self.P).dot(I_KC.T) + K.dot(self.Rd).dot(K.T)   # Joseph form of eq. (21)
+        return self.x, self.P, y_hat, K, chol, 0.5 * (P + P.T)
 
     def correct(self, y) -> Estimate:
         """x[k|k], P[k|k] from the measurement of sample k, eqs. (19)-(21)."""
         self._first = False
-        y_hat, C = self.observe(self.x)
+        update = self._update
+        if update is None or update[0] is not self.x or update[1] is not self.P:
+            update = self._measurement_update()
+        self._update = None
+        _, _, y_hat, K, chol, P = update
         e = np.asarray(y, dtype=float) - y_hat
-        PCt = self.P.dot(C.T)
-        S = C.dot(PCt) + self.Rd
-        # one factorisation of S for the check, the gain and the NIS: S^-1 [C P | e]
-        rhs = self._rhs
-        rhs[:-1] = PCt
-        rhs[-1] = e
-        _, solved, info = dposv(S, rhs.T, lower=1)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"innovation covariance S is not positive definite (dposv info {info})")
-        K = solved[:, :-1].T                                      # P C^T S^-1 (S symmetric), eq. (20)
         self.x = self.x + K.dot(e)
-        I_KC = self._eye - K.dot(C)
-        P = I_KC.dot(self.P).dot(I_KC.T) + K.dot(self.Rd).dot(K.T)   # Joseph form of eq. (21)
-        self.P = 0.5 * (P + P.T)
-        nis = float(e.dot(solved[:, -1]))
-        return Estimate(self.x.copy(), self.P.copy(), e, nis)
+        self.P = P
+        Se, _ = dpotrs(chol, e, lower=1)                           # S^-1 e with the factor of S
+        return Estimate(self.x.copy(), self.P.copy(), e, float(e.dot(Se)))
 
 
 class SteadyStateKalmanFilter(_PredictCorrect):
