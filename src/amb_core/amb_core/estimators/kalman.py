@@ -23,14 +23,16 @@ linearised estimator of paper 000 §4), in deviations from an operating point.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg.lapack import dposv, dpotrs
 
 
-@dataclass(frozen=True)
-class Estimate:
+class Estimate(NamedTuple):
+    """Immutable record of one correction. A NamedTuple, not a frozen dataclass: the beam EKFs
+    build two per sample on the critical path, and a frozen dataclass's __init__ (one
+    object.__setattr__ per field) took 0.8-1.3 us against 0.3 us (measured)."""
     state: np.ndarray                 # estimate x[k|k]
     covariance: np.ndarray | None     # P[k|k] (None for a constant-gain filter)
     innovation: np.ndarray            # y[k] - y_hat[k|k-1]
