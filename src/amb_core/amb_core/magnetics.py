@@ -35,9 +35,10 @@ class SaturatingCircuit:
 
     def __init__(self, magnet: Electromagnet, bh: BHCurve):
         self.magnet, self.bh = magnet, bh
-        # the mmf of eq. (1) at the start of each segment as (iron part, air part per metre of
-        # gap): the segment search of eq. (3) runs in every RK4 stage, so the constants are kept
-        self._mmf_at_starts = [(seg.h_start * magnet.iron_length, seg.b_start * 2.0 / MU0) for seg in bh.segments]
+        # the mmf of eq. (1) at the start of each segment after the first (which starts at zero)
+        # as (iron part, air part per metre of gap): the segment search of eq. (3) runs in every
+        # RK4 stage, so the constants are kept
+        self._mmf_at_starts = [(seg.h_start * magnet.iron_length, seg.b_start * 2.0 / MU0) for seg in bh.segments[1:]]
         # eqs. (3) and (13) run in every RK4 stage: the magnet's constants as attributes of
         # their own and the segment search as a bound method save lookups and a call per
         # evaluation (current(): 0.39 -> 0.30 us, measured)
@@ -53,10 +54,9 @@ class SaturatingCircuit:
         sign = -1.0 if mmf < 0.0 else 1.0
         mmf_abs = abs(mmf)
         k = 0
-        for j in range(1, len(self._mmf_at_starts)):
-            iron, air_per_gap = self._mmf_at_starts[j]
+        for iron, air_per_gap in self._mmf_at_starts:
             if mmf_abs >= iron + air_per_gap * gap:
-                k = j
+                k += 1
             else:
                 break
         s = self._segments[k]
