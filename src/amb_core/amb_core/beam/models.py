@@ -66,38 +66,44 @@ class FluxStateModel:
         self._udc = rig.dc_link_voltage
         self._res = rig.coil_resistance
         self._i_lo, self._i_hi = rig.current_range
-        # coil_voltage(command, current): the voltage the amplifier puts on a coil for one command
-        # (eq. (11) limit included). Chosen once: comparing against an AmplifierMode member costs
-        # 0.1 us (enum attribute lookup, Python 3.11), a third of the call, twice per RK4 stage.
-        self._current_loop = amplifier is AmplifierMode.CURRENT
-        self.coil_voltage = self._loop_voltage if self._current_loop else self._input_voltage
+        self._current_loop = amplifier is AmplifierMode.CURRENT   # an enum comparison costs 0.1 us
 
-    def _loop_voltage(self, command: float, current: float) -> float:
-        """`coil_voltage` of the proportional current loop: u = K_c (i_r - i), eq. (11) limit."""
-        i_ref = limited_current_reference(command, self._i_lo, self._i_hi)
-        return limited_voltage(self._kc * (i_ref - current), self._udc)
-
-    def _input_voltage(self, command: float, current: float) -> float:
-        """`coil_voltage` of the voltage amplifier: the command itself, eq. (11) limit."""
-        return limited_voltage(command, self._udc)
+    def held_input(self, u) -> tuple[float, float]:
+        """The part of the amplifier law that depends on the command alone, constant while a
+        command is held over a sample: the limited current references (current loop) or the
+        limited coil voltages (voltage amplifier, eq. (11)). The plant evaluates it once per
+        sample rather than in each of its 16 RK4 stages."""
+        if self._current_loop:
+            lo, hi = self._i_lo, self._i_hi
+            return limited_current_reference(u[0], lo, hi), limited_current_reference(u[1], lo, hi)
+        return limited_voltage(u[0], self._udc), limited_voltage(u[1], self._udc)
 
     def currents(self, x) -> tuple[float, float]:
         l1, l2 = self.rig.gaps(x[0])
         return self.circuit.current(x[2], l1), self.circuit.current(x[3], l2)
 
     def derivative(self, x, u) -> list[float]:
-        return self.derivative_with_coils(x, u)[0]
+        return self.derivative_held(x, self.held_input(u))
 
-    def derivative_with_coils(self, x, u) -> tuple[list[float], tuple[float, float], tuple[float, float]]:
-        """(dx/dt, coil currents, coil voltages) at (x, u): the plant records the currents and
-        voltages of the state it integrates from without evaluating the circuit again."""
+    def derivative_held(self, x, held) -> list[float]:
+        """dx/dt at x for the amplifier input `held_input(u)`."""
+        return self.derivative_with_coils(x, held)[0]
+
+    def derivative_with_coils(self, x, held) -> tuple[list[float], tuple[float, float], tuple[float, float]]:
+        """(dx/dt, coil currents, coil voltages) at x for the amplifier input `held_input(u)`:
+        the plant records the currents and voltages of the state it integrates from without
+        evaluating the circuit again."""
         theta, theta_dot, phi1, phi2 = x
         l1, l2 = self.rig.gaps(theta)
-        current, coil_voltage, res, inv_turns = self.circuit.current, self.coil_voltage, self._res, self._inv_turns
+        current = self.circuit.current
         i1 = current(phi1, l1)
         i2 = current(phi2, l2)
-        v1 = coil_voltage(u[0], i1)
-        v2 = coil_voltage(u[1], i2)
+        if self._current_loop:          # u = K_c (i_r - i) with the eq. (11) limit
+            v1 = limited_voltage(self._kc * (held[0] - i1), self._udc)
+            v2 = limited_voltage(self._kc * (held[1] - i2), self._udc)
+        else:                           # the (limited) commanded voltages
+            v1, v2 = held
+        res, inv_turns = self._res, self._inv_turns
         return ([theta_dot,
                  self._torque_per_flux2 * (phi2 * phi2 - phi1 * phi1),
                  (v1 - res * i1) * inv_turns,
@@ -176,9 +182,14 @@ class AngleStateModel:
         return pole_fluxes(self.rig, self.circuit, theta, self.realised_currents(u))
 
     def derivative(self, x, u) -> list[float]:
+        return self.derivative_held(x, self.realised_currents(u))
+
+    def derivative_held(self, x, currents) -> list[float]:
+        """dx/dt at x for the coil currents `realised_currents(u)`: the plant evaluates those
+        once per sample rather than in each of its 16 RK4 stages."""
         theta, theta_dot = x
         l1, l2 = self.rig.gaps(theta)
-        i1, i2 = self.realised_currents(u)
+        i1, i2 = currents
         b1 = self.circuit.flux_density(i1, l1)
         b2 = self.circuit.flux_density(i2, l2)
         return [theta_dot, self._k * (b2 * b2 - b1 * b1)]

@@ -99,13 +99,14 @@ class BeamPlant:
             self._step_ideal_source(u, h)
             return
         model = self._flux_model
-        f, stop = model.derivative, self._stop
+        held = model.held_input(u)
+        f, stop = model.derivative_held, self._stop
         v1_sum = v2_sum = 0.0
         for _ in range(self.substeps):
-            k1, _, (v1, v2) = model.derivative_with_coils(x, u)
+            k1, _, (v1, v2) = model.derivative_with_coils(x, held)
             v1_sum += v1
             v2_sum += v2
-            x = stop(_rk4(f, x, u, h, k1))
+            x = stop(_rk4(f, x, held, h, k1))
         self.state = x
         self._voltages = (v1_sum / self.substeps, v2_sum / self.substeps)
         self._currents = model.currents(x)
@@ -114,12 +115,13 @@ class BeamPlant:
         model = self._angle_model
         phi_start = self.state[2:]
         x = self.state[:2]
-        f, stop = model.derivative, self._stop
+        currents = model.realised_currents(u)
+        f, stop = model.derivative_held, self._stop
         for _ in range(self.substeps):
-            x = stop(_rk4(f, x, u, h, f(x, u)))
+            x = stop(_rk4(f, x, currents, h, f(x, currents)))
         phi1, phi2 = model.fluxes(x[0], u)
         n, r = self.rig.magnet.turns, self.rig.coil_resistance
-        i1, i2 = model.realised_currents(u)
+        i1, i2 = currents
         self._voltages = (n * (phi1 - phi_start[0]) / self.sample_time + r * i1,
                           n * (phi2 - phi_start[1]) / self.sample_time + r * i2)
         self._currents = (i1, i2)
