@@ -43,6 +43,8 @@ class SaturatingCircuit:
         # their own and the segment search as a bound method save lookups and a call per
         # evaluation (current(): 0.39 -> 0.30 us, measured)
         self._turns, self._area, self._lfe = magnet.turns, magnet.pole_area, magnet.iron_length
+        self._mu0_area = MU0 * magnet.pole_area
+        self._mu0_area_turns = self._mu0_area * magnet.turns
         self._segments, self._segment_index_for_b = bh.segments, bh.segment_index_for_b
 
     def _flux_density_on_segment(self, current: float, gap: float):
@@ -83,10 +85,9 @@ class SaturatingCircuit:
 
     def current_partials(self, phi: float, gap: float) -> tuple[float, float, float]:
         """(i, di/dPhi, di/dl) of eq. (13), the slope from the segment `current` uses."""
-        m = self.magnet
         s = self._segments[self._segment_index_for_b(abs(phi) / self._area)]
-        di_dphi = (2.0 * gap / (MU0 * m.pole_area) + m.iron_length / (s.b * m.pole_area)) / m.turns
-        di_dl = 2.0 * phi / (MU0 * m.pole_area * m.turns)
+        di_dphi = (2.0 * gap / self._mu0_area + self._lfe / (s.b * self._area)) / self._turns
+        di_dl = 2.0 * phi / self._mu0_area_turns
         return self.current(phi, gap), di_dphi, di_dl
 
 
