@@ -28,5 +28,5 @@ class LQStateFeedback:
         self.reference = value
 
     def command(self, x_hat) -> np.ndarray:
-        # ndarray.dot: on these 2x4 operands about 0.7 us less than the @ operator (measured)
+        # ndarray.dot: on these 2x4 operands 0.4-0.7 us less than the @ operator (measured)
         return self.u_ref - self.K.dot(np.asarray(x_hat, float) - self.x_ref)

@@ -72,7 +72,8 @@ class BeamEstimator:
         return self._in_design_coordinates(self.filter.step(np.asarray(measurement, float), self._input(previous_command)))
 
     def predict(self, previous_command) -> None:
-        """First half of `step`: propagate with the command held over the last sample."""
+        """First half of `step`: propagate with the command held over the last sample (for the
+        EKFs also the gain and covariance of the coming correction, see ExtendedKalmanFilter)."""
         self.filter.predict(self._input(previous_command))
 
     def correct(self, measurement) -> Estimate:

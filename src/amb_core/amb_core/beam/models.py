@@ -9,9 +9,9 @@ Both take a magnetic circuit (saturating or ideal iron), so the "saturation" and
 EKFs and the plant share one set of equations. Inner loops are plain Python floats: these run
 once per RK4 stage in the plant, which is the hot path of every simulation, and once or twice
 per EKF sample. The per-sample functions turn a numpy state into Python floats first
-(`_floats`; `derivative`, called per RK4 stage, leaves that to its caller): arithmetic on numpy
-float64 scalars gives the same IEEE results but costs several times as much per operation
-(output_with_jacobian on an ndarray state: 6.8 us, on its tolist(): 2 us, measured).
+(`_floats`; the derivatives, called per RK4 stage, leave that to their caller): arithmetic on
+numpy float64 scalars gives the same IEEE results but costs several times as much per
+operation (output_with_jacobian: 4.4 us on numpy scalars, 2.8 us after tolist(), measured).
 """
 from __future__ import annotations
 
@@ -66,7 +66,8 @@ class FluxStateModel:
         self._udc = rig.dc_link_voltage
         self._res = rig.coil_resistance
         self._i_lo, self._i_hi = rig.current_range
-        self._current_loop = amplifier is AmplifierMode.CURRENT   # an enum comparison costs 0.1 us
+        # compared once: an AmplifierMode member lookup costs 0.1 us (Python 3.11), per RK4 stage
+        self._current_loop = amplifier is AmplifierMode.CURRENT
 
     def held_input(self, u) -> tuple[float, float]:
         """The part of the amplifier law that depends on the command alone, constant while a

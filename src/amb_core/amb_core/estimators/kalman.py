@@ -12,10 +12,10 @@ that does not need the measurement (gain, P[k|k]) in `predict`, which the node r
 plant integrates. The matrices are 1x1 to 4x4, so every numpy call costs its fixed overhead,
 not its arithmetic. Hence LAPACK's dposv (factorise and solve in one call) and dpotrs (solve
 with that factor) through scipy's thin wrappers instead of np.linalg.cholesky +
-np.linalg.solve, whose Python-level checks and error-state handling cost about 6 and 7 us per
-call against about 2 us for dposv on this machine (3x3 S); scipy's cho_factor/cho_solve wrap
-the same routines behind argument checks of about 9 and 13 us. And ndarray.dot rather than
-the @ operator: on 4x4 operands dot took 0.7-1.1 us against 1.5-2 us for matmul (numpy 2.4;
+np.linalg.solve, whose Python-level checks and error-state handling cost 4-6 and 6-7 us per
+call against 1.4-2 us for dposv on this machine (3x3 S); scipy's cho_factor/cho_solve wrap the
+same routines behind argument checks of 5-9 and 7-13 us. And ndarray.dot rather than the @
+operator: on 4x4 operands dot took 0.4-1.1 us against 0.85-2 us for matmul (numpy 2.4;
 bench/beam_step_cost.py times the filter).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
@@ -32,7 +32,7 @@ from scipy.linalg.lapack import dposv, dpotrs
 class Estimate(NamedTuple):
     """Immutable record of one correction. A NamedTuple, not a frozen dataclass: the beam EKFs
     build two per sample on the critical path, and a frozen dataclass's __init__ (one
-    object.__setattr__ per field) took 0.8-1.3 us against 0.3 us (measured)."""
+    object.__setattr__ per field) took 0.7-1.3 us against 0.35 us (measured)."""
     state: np.ndarray                 # estimate x[k|k]
     covariance: np.ndarray | None     # P[k|k] (None for a constant-gain filter)
     innovation: np.ndarray            # y[k] - y_hat[k|k-1]
@@ -54,7 +54,7 @@ class _PredictCorrect:
 
 class ExtendedKalmanFilter(_PredictCorrect):
     """The correction's gain K and posterior covariance P[k|k] depend on x[k|k-1] and P[k|k-1]
-    only, not on the measurement: `predict` computes them at once (`_measurement_update`), so
+    only, not on the measurement: `predict` computes them right away (`_measurement_update`), so
     that a node, which predicts while the plant integrates, is left with e, x[k|k] and the NIS
     when the measurement arrives. A correction without a prediction before it (the first one,
     or a second measurement of the same sample) computes them itself. Same arithmetic either
