@@ -6,7 +6,9 @@ while the plant integrates, so only the correction lies on the graph's critical 
 correction is timed as the node runs it, each call right after an untimed prediction), the LQ
 controller, and a whole closed-loop run
 (simulated seconds per wall-clock second; 1.0 = real time). Baseline for scale, measured in
-the same run: one bare 4x4 numpy matrix-vector product per step.
+the same run: one bare 4x4 numpy matrix-vector product per step. Next to each median the
+fastest batch: on this machine's shared virtual cores other work slows whole batches, and the
+minimum, which such interference can only raise, compares two runs more steadily.
 
     ./amb-hil bench            (or: python bench/beam_step_cost.py inside the environment)
 """
@@ -35,20 +37,21 @@ SETUPS = ROOT / "config" / "setups" / "beam_lq.yaml"
 BATCH, REPEATS = 2000, 7
 
 
-def per_call_us(fn, batch=BATCH, repeats=REPEATS) -> float:
+def per_call_us(fn, batch=BATCH, repeats=REPEATS) -> tuple[float, float]:
+    """(median, minimum) over batches of fn(), us per call."""
     samples = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         for _ in range(batch):
             fn()
         samples.append((time.perf_counter() - t0) / batch * 1e6)
-    return statistics.median(samples)
+    return statistics.median(samples), min(samples)
 
 
-def half_us(timed, other, batch=BATCH, repeats=REPEATS) -> float:
-    """Median over batches of one half of a filter step, each call after an untimed call of the
-    other half (predict and correct alternate as in the node; a filter that only predicted
-    would diverge)."""
+def half_us(timed, other, batch=BATCH, repeats=REPEATS) -> tuple[float, float]:
+    """(median, minimum) over batches of one half of a filter step, us per call, each call after
+    an untimed call of the other half (predict and correct alternate as in the node; a filter
+    that only predicted would diverge)."""
     samples = []
     clock = time.perf_counter
     for _ in range(repeats):
@@ -59,7 +62,7 @@ def half_us(timed, other, batch=BATCH, repeats=REPEATS) -> float:
             timed()
             total += clock() - t0
         samples.append(total / batch * 1e6)
-    return statistics.median(samples)
+    return statistics.median(samples), min(samples)
 
 
 def main() -> int:
@@ -90,10 +93,10 @@ def main() -> int:
         x = d.model.x_op
         rows.append((f"controller LQ, {setup}", per_call_us(lambda: ctrl.command(x))))
     width = max(len(r[0]) for r in rows)
-    print(f"median of {REPEATS} batches of {BATCH} calls")
-    print(f"{'part'.ljust(width)}  us/call")
-    for name, us in rows:
-        print(f"{name.ljust(width)}  {us:8.2f}")
+    print(f"us per call: median and fastest of {REPEATS} batches of {BATCH} calls")
+    print(f"{'part'.ljust(width)}    median   fastest")
+    for name, (median, fastest) in rows:
+        print(f"{name.ljust(width)}  {median:8.2f}  {fastest:8.2f}")
     print()
     print("offline closed loop (plant + sensors + estimator + controller, signals kept in arrays)")
     for scenario_name in ("beam_current2_ideal_source", "beam_current4", "beam_voltage"):
@@ -106,9 +109,10 @@ def main() -> int:
                 t0 = time.perf_counter()
                 run_beam(sc, name, design)
                 walls.append(time.perf_counter() - t0)
-            wall = statistics.median(walls)
+            wall, fastest = statistics.median(walls), min(walls)
             print(f"  {scenario_name:28s} {name:15s} Ts {sc.setup.sample_time * 1e6:4.0f} us: "
-                  f"{wall / sc.steps * 1e6:7.1f} us/step, real-time factor {sc.duration / wall:.3f}")
+                  f"{wall / sc.steps * 1e6:7.1f} us/step, real-time factor {sc.duration / wall:.3f} "
+                  f"(median of 3 runs; fastest {fastest / sc.steps * 1e6:.1f} us/step, {sc.duration / fastest:.3f})")
     return 0
 
 
