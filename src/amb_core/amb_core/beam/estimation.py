@@ -57,8 +57,9 @@ class BeamEstimator:
         eye = np.eye(len(model.state_names))
 
         def propagate(x, u):
-            A, _ = model.jacobians(x, u)
-            return x + dt * np.asarray(model.derivative(x, u)), eye + dt * A
+            xs, us = x.tolist(), u.tolist()     # Python floats: see models.py
+            A, _ = model.jacobians(xs, us)
+            return x + dt * np.asarray(model.derivative(xs, us)), eye + dt * A
 
         self.filter = ExtendedKalmanFilter(propagate, model.output_with_jacobian, *sampled_noise(Q, design.R, dt), x0, P0)
 
@@ -71,7 +72,8 @@ class BeamEstimator:
         return self._in_design_coordinates(self.filter.step(np.asarray(measurement, float), self._input(previous_command)))
 
     def predict(self, previous_command) -> None:
-        """First half of `step`: propagate with the command held over the last sample."""
+        """First half of `step`: propagate with the command held over the last sample (for the
+        EKFs also the gain and covariance of the coming correction, see ExtendedKalmanFilter)."""
         self.filter.predict(self._input(previous_command))
 
     def correct(self, measurement) -> Estimate:
@@ -85,4 +87,4 @@ class BeamEstimator:
         x = est.state
         y, C = self._to_design.output_with_jacobian(x)
         T = flux_to_current_transform(C)
-        return Estimate(np.array([x[0], x[1], y[1], y[2]]), T @ est.covariance @ T.T, est.innovation, est.nis)
+        return Estimate(np.array([x[0], x[1], y[1], y[2]]), T.dot(est.covariance).dot(T.T), est.innovation, est.nis)

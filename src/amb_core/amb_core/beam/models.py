@@ -7,7 +7,11 @@ currents are inputs: x = (theta, theta_dot).
 
 Both take a magnetic circuit (saturating or ideal iron), so the "saturation" and "classical"
 EKFs and the plant share one set of equations. Inner loops are plain Python floats: these run
-once per RK4 stage in the plant, which is the hot path of every simulation.
+once per RK4 stage in the plant, which is the hot path of every simulation, and once or twice
+per EKF sample. The per-sample functions turn a numpy state into Python floats first
+(`_floats`; the derivatives, called per RK4 stage, leave that to their caller): arithmetic on
+numpy float64 scalars gives the same IEEE results but costs several times as much per
+operation (output_with_jacobian: 4.4 us on numpy scalars, 2.8 us after tolist(), measured).
 """
 from __future__ import annotations
 
@@ -20,6 +24,16 @@ from .rig import BeamRig
 
 FLUX_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]")
 ANGLE_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]")
+
+
+# dy/dx of FluxStateModel without its state-dependent entries: copying it and setting four
+# entries costs 0.5 us against 1.3 us for np.array of the nested rows (measured)
+_OUTPUT_JACOBIAN_PATTERN = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+
+
+def _floats(v):
+    """A state or input as Python floats (see the module docstring)."""
+    return v.tolist() if isinstance(v, np.ndarray) else v
 
 
 def pole_fluxes(rig: BeamRig, circuit, theta: float, currents) -> tuple[float, float]:
@@ -52,39 +66,55 @@ class FluxStateModel:
         self._udc = rig.dc_link_voltage
         self._res = rig.coil_resistance
         self._i_lo, self._i_hi = rig.current_range
+        # compared once: an AmplifierMode member lookup costs 0.1 us (Python 3.11), per RK4 stage
+        self._current_loop = amplifier is AmplifierMode.CURRENT
 
-    def coil_voltage(self, command: float, current: float) -> float:
-        """Voltage the amplifier puts on a coil for one command (eq. (11) limit included)."""
-        if self.amplifier is AmplifierMode.CURRENT:
-            i_ref = limited_current_reference(command, self._i_lo, self._i_hi)
-            return limited_voltage(self._kc * (i_ref - current), self._udc)
-        return limited_voltage(command, self._udc)
+    def held_input(self, u) -> tuple[float, float]:
+        """The part of the amplifier law that depends on the command alone, constant while a
+        command is held over a sample: the limited current references (current loop) or the
+        limited coil voltages (voltage amplifier, eq. (11)). The plant evaluates it once per
+        sample rather than in each of its 16 RK4 stages."""
+        if self._current_loop:
+            lo, hi = self._i_lo, self._i_hi
+            return limited_current_reference(u[0], lo, hi), limited_current_reference(u[1], lo, hi)
+        return limited_voltage(u[0], self._udc), limited_voltage(u[1], self._udc)
 
     def currents(self, x) -> tuple[float, float]:
         l1, l2 = self.rig.gaps(x[0])
         return self.circuit.current(x[2], l1), self.circuit.current(x[3], l2)
 
     def derivative(self, x, u) -> list[float]:
-        return self.derivative_with_coils(x, u)[0]
+        return self.derivative_held(x, self.held_input(u))
 
-    def derivative_with_coils(self, x, u) -> tuple[list[float], tuple[float, float], tuple[float, float]]:
-        """(dx/dt, coil currents, coil voltages) at (x, u): the plant records the currents and
-        voltages of the state it integrates from without evaluating the circuit again."""
+    def derivative_held(self, x, held) -> list[float]:
+        """dx/dt at x for the amplifier input `held_input(u)`."""
+        return self.derivative_with_coils(x, held)[0]
+
+    def derivative_with_coils(self, x, held) -> tuple[list[float], tuple[float, float], tuple[float, float]]:
+        """(dx/dt, coil currents, coil voltages) at x for the amplifier input `held_input(u)`:
+        the plant records the currents and voltages of the state it integrates from without
+        evaluating the circuit again."""
         theta, theta_dot, phi1, phi2 = x
         l1, l2 = self.rig.gaps(theta)
-        i1 = self.circuit.current(phi1, l1)
-        i2 = self.circuit.current(phi2, l2)
-        v1 = self.coil_voltage(u[0], i1)
-        v2 = self.coil_voltage(u[1], i2)
+        current = self.circuit.current
+        i1 = current(phi1, l1)
+        i2 = current(phi2, l2)
+        if self._current_loop:          # u = K_c (i_r - i) with the eq. (11) limit
+            v1 = limited_voltage(self._kc * (held[0] - i1), self._udc)
+            v2 = limited_voltage(self._kc * (held[1] - i2), self._udc)
+        else:                           # the (limited) commanded voltages
+            v1, v2 = held
+        res, inv_turns = self._res, self._inv_turns
         return ([theta_dot,
                  self._torque_per_flux2 * (phi2 * phi2 - phi1 * phi1),
-                 (v1 - self._res * i1) * self._inv_turns,
-                 (v2 - self._res * i2) * self._inv_turns],
+                 (v1 - res * i1) * inv_turns,
+                 (v2 - res * i2) * inv_turns],
                 (i1, i2), (v1, v2))
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         """(df/dx, df/du) at (x, u), analytic."""
-        theta, _, phi1, phi2 = x
+        u = _floats(u)
+        theta, _, phi1, phi2 = _floats(x)
         r = self.rig.arm_length
         l1, l2 = self.rig.gaps(theta)
         A = np.zeros((4, 4))
@@ -94,7 +124,7 @@ class FluxStateModel:
         A[1, 3] = 2.0 * self._torque_per_flux2 * phi2
         for k, (phi, gap, dl_dtheta) in enumerate(((phi1, l1, r), (phi2, l2, -r))):
             i, di_dphi, di_dl = self.circuit.current_partials(phi, gap)
-            if self.amplifier is AmplifierMode.CURRENT:
+            if self._current_loop:
                 i_ref = limited_current_reference(u[k], self._i_lo, self._i_hi)
                 slope = limited_voltage_slope(self._kc * (i_ref - i), self._udc)
                 dv_di = -self._kc * slope
@@ -115,14 +145,15 @@ class FluxStateModel:
 
     def output_with_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(y, dy/dx) at x from one evaluation of eq. (13) per coil (the EKF needs both)."""
+        theta, _, phi1, phi2 = _floats(x)
         r = self.rig.arm_length
-        l1, l2 = self.rig.gaps(x[0])
-        i1, d1_dphi, d1_dl = self.circuit.current_partials(x[2], l1)
-        i2, d2_dphi, d2_dl = self.circuit.current_partials(x[3], l2)
-        return (np.array([x[0], i1, i2]),
-                np.array([[1.0, 0.0, 0.0, 0.0],
-                          [d1_dl * r, 0.0, d1_dphi, 0.0],
-                          [-d2_dl * r, 0.0, 0.0, d2_dphi]]))
+        l1, l2 = self.rig.gaps(theta)
+        i1, d1_dphi, d1_dl = self.circuit.current_partials(phi1, l1)
+        i2, d2_dphi, d2_dl = self.circuit.current_partials(phi2, l2)
+        C = _OUTPUT_JACOBIAN_PATTERN.copy()     # rows theta, i1, i2
+        C[1, 0], C[1, 2] = d1_dl * r, d1_dphi
+        C[2, 0], C[2, 3] = -d2_dl * r, d2_dphi
+        return np.array([theta, i1, i2]), C
 
     def equilibrium(self, theta: float, currents: tuple[float, float]) -> list[float]:
         """State at rest at angle theta with the given coil currents (eq. (3))."""
@@ -152,13 +183,20 @@ class AngleStateModel:
         return pole_fluxes(self.rig, self.circuit, theta, self.realised_currents(u))
 
     def derivative(self, x, u) -> list[float]:
-        l1, l2 = self.rig.gaps(x[0])
-        i1, i2 = self.realised_currents(u)
+        return self.derivative_held(x, self.realised_currents(u))
+
+    def derivative_held(self, x, currents) -> list[float]:
+        """dx/dt at x for the coil currents `realised_currents(u)`: the plant evaluates those
+        once per sample rather than in each of its 16 RK4 stages."""
+        theta, theta_dot = x
+        l1, l2 = self.rig.gaps(theta)
+        i1, i2 = currents
         b1 = self.circuit.flux_density(i1, l1)
         b2 = self.circuit.flux_density(i2, l2)
-        return [x[1], self._k * (b2 * b2 - b1 * b1)]
+        return [theta_dot, self._k * (b2 * b2 - b1 * b1)]
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        x, u = _floats(x), _floats(u)
         r = self.rig.arm_length
         l1, l2 = self.rig.gaps(x[0])
         i1, i2 = self.realised_currents(u)
