@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..amplifier import AmplifierMode
+from ..integration import rk4
 from .models import FLUX_STATE_NAMES, AngleStateModel, FluxStateModel, pole_fluxes
 from .rig import BeamRig
 
@@ -24,21 +25,6 @@ class BeamSample:
     currents: tuple[float, float]       # [A]
     flux_densities: tuple[float, float]  # [T]
     voltages: tuple[float, float]       # mean coil voltage over the previous sample [V]
-
-
-def _rk4(f, x, u, h, k1):
-    """One classical RK4 step of dx/dt = f(x, u); k1 = f(x, u) is given by the caller.
-    (0.5 * h) and (h / 6.0) are formed once: the products are evaluated left to right anyway,
-    so the result is the same to the bit."""
-    hh = 0.5 * h
-    x2 = [a + hh * b for a, b in zip(x, k1)]
-    k2 = f(x2, u)
-    x3 = [a + hh * b for a, b in zip(x, k2)]
-    k3 = f(x3, u)
-    x4 = [a + h * b for a, b in zip(x, k3)]
-    k4 = f(x4, u)
-    h6 = h / 6.0
-    return [a + h6 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
 
 
 class BeamPlant:
@@ -106,7 +92,7 @@ class BeamPlant:
             k1, _, (v1, v2) = model.derivative_with_coils(x, held)
             v1_sum += v1
             v2_sum += v2
-            x = stop(_rk4(f, x, held, h, k1))
+            x = stop(rk4(f, x, held, h, k1))
         self.state = x
         self._voltages = (v1_sum / self.substeps, v2_sum / self.substeps)
         self._currents = model.currents(x)
@@ -118,7 +104,7 @@ class BeamPlant:
         currents = model.realised_currents(u)
         f, stop = model.derivative_held, self._stop
         for _ in range(self.substeps):
-            x = stop(_rk4(f, x, currents, h, f(x, currents)))
+            x = stop(rk4(f, x, currents, h, f(x, currents)))
         phi1, phi2 = model.fluxes(x[0], u)
         n, r = self.rig.magnet.turns, self.rig.coil_resistance
         i1, i2 = currents
