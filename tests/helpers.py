@@ -73,3 +73,13 @@ def short_bearing_scenario(tmp_path, name: str, duration: float, step_time: floa
     out = tmp_path / f"{name}_short.yaml"
     out.write_text(yaml.safe_dump(doc))
     return out
+
+
+def assert_every_sample_recorded(bag, topics: dict[str, str], steps: int) -> dict:
+    """Every topic of `topics` (short name -> full name) has samples 0..steps in the bag, once
+    each by step; returns them decoded (read_by_step)."""
+    from amb_bringup.bag_runs import read_by_step
+    data = read_by_step(bag, topics)
+    for t, by_step in data.items():
+        assert sorted(by_step) == list(range(steps + 1)), t
+    return data

@@ -19,7 +19,7 @@ from amb_core.hybrid.closed_loop import run_axis
 from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_interfaces import msg as amb_msg
 from amb_ros.qos import GRAPH_QOS
-from helpers import amb_hil, short_bearing_scenario
+from helpers import amb_hil, assert_every_sample_recorded, short_bearing_scenario
 from test_node_faults import diagnostics_of, ros_node, spin_until, stamped  # noqa: F401  (ros_node: fixture)
 
 TOPICS = {t: f"/amb/{t}" for t in ("position", "flux_density", "current", "voltage", "sim/true_state", "voltage_command")}
@@ -52,9 +52,7 @@ def test_five_axis_graph_equals_the_offline_run_of_every_axis(rotor_run):
 def test_every_sample_of_every_topic_is_in_the_bag_and_decodes(rotor_run):
     scenario_file, bag = rotor_run
     steps = load_bearing_scenario(scenario_file).steps
-    data = read_by_step(bag, TOPICS)
-    for t, by_step in data.items():
-        assert sorted(by_step) == list(range(steps + 1)), t
+    data = assert_every_sample_recorded(bag, TOPICS, steps)
     assert all(len(m.position) == 5 for m in data["position"].values())
     assert len(data["sim/true_state"][0].state_names) == 15 and data["sim/true_state"][0].state_names[0].startswith(
         next(iter(load_bearing_scenario(scenario_file).axes)).key)

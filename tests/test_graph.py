@@ -20,7 +20,7 @@ from amb_core.beam.design import design_beam
 from amb_core.beam.scenario import load_beam_scenario
 from amb_interfaces import msg as amb_msg
 from amb_ros.qos import GRAPH_QOS
-from helpers import CONFIG, short_scenario
+from helpers import CONFIG, assert_every_sample_recorded, short_scenario
 
 EXECUTABLES = [PLANT, ESTIMATOR, CONTROLLER, RECORDER]
 SCENARIO_NODES = [PLANT, ESTIMATOR, CONTROLLER]   # the executables that take a scenario parameter
@@ -76,9 +76,7 @@ def test_lockstep_graph_equals_the_offline_run(voltage_run):
 def test_every_published_sample_is_in_the_bag(voltage_run):
     scenario_file, bag = voltage_run
     steps = load_beam_scenario(scenario_file).steps
-    data = read_by_step(bag, BEAM_TOPICS)
-    for t, by_step in data.items():
-        assert sorted(by_step) == list(range(steps + 1)), t
+    assert_every_sample_recorded(bag, BEAM_TOPICS, steps)
     with open(bag, "rb") as f:
         summary = make_reader(f).get_summary()
     counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}

@@ -41,8 +41,32 @@ def gap_reluctance(gap: float, area: float) -> float:
     return gap / (MU0 * area)
 
 
+class _AxisCoil:
+    """What the coil of an axis gives the design model (eqs. 34, 35, 47), from the area its
+    flux crosses (`_area`) and the length of air its control flux sees at the centre
+    (`_centre_path`, the iron counted in air-gap metres)."""
+    turns: float
+    leakage: float
+    coils_in_series: int
+
+    @property
+    def flux_density_per_current(self) -> float:
+        """dB_x/di at the centre [T/A], eqs. (34), (35): mu0 w k_s / centre path."""
+        return MU0 * self.turns * self.leakage / self._centre_path
+
+    @property
+    def linkage_per_flux_density(self) -> float:
+        """p w A [V s / T], eq. (47)."""
+        return self.coils_in_series * self.turns * self._area
+
+    @property
+    def inductance(self) -> float:
+        """L_h [H]: the coils' flux linkage p w A B_x per ampere (eq. 47's coil model)."""
+        return self.linkage_per_flux_density * self.flux_density_per_current
+
+
 @dataclass(frozen=True)
-class RadialAxisMagnetics:
+class RadialAxisMagnetics(_AxisCoil):
     """One radial axis of the HB (sides = 2) or of the CB (sides = 1)."""
     air_gap: float          # delta_r [m]
     pole_area: float        # A_delta [m^2]
@@ -106,23 +130,12 @@ class RadialAxisMagnetics:
         return 2.0 * self.sides * self.bias_flux_density * self.pole_area / MU0
 
     @property
-    def flux_density_per_current(self) -> float:
-        """dB_x/di at the centre [T/A], eq. (34): w k_s / (R_mx A_delta)."""
-        return MU0 * self.turns * self.leakage / self._centre_path
-
-    @property
-    def inductance(self) -> float:
-        """L_h [H]: the coils' flux linkage p w A_delta B_x per ampere (eq. 47's coil model)."""
-        return self.coils_in_series * self.turns * self.pole_area * self.flux_density_per_current
-
-    @property
-    def linkage_per_flux_density(self) -> float:
-        """p w A_delta [V s / T], eq. (47)."""
-        return self.coils_in_series * self.turns * self.pole_area
+    def _area(self) -> float:
+        return self.pole_area
 
 
 @dataclass(frozen=True)
-class AxialAxisMagnetics:
+class AxialAxisMagnetics(_AxisCoil):
     """The thrust axis of the CB."""
     air_gap: float          # delta_a [m]
     disc_area: float        # A_s [m^2]
@@ -184,16 +197,5 @@ class AxialAxisMagnetics:
         return self.air_gap * self.pm_flux / (MU0 * (4.0 * self.air_gap + MU0 * self.disc_area * self.iron_reluctance))
 
     @property
-    def flux_density_per_current(self) -> float:
-        """dB_xz/di [T/A], eq. (35) divided by A_s."""
-        return MU0 * self.turns * self.leakage / self._centre_path
-
-    @property
-    def inductance(self) -> float:
-        """L_h [H]: p w A_s B_xz per ampere (eq. 47's coil model)."""
-        return self.coils_in_series * self.turns * self.disc_area * self.flux_density_per_current
-
-    @property
-    def linkage_per_flux_density(self) -> float:
-        """p w A_s [V s / T], eq. (47)."""
-        return self.coils_in_series * self.turns * self.disc_area
+    def _area(self) -> float:
+        return self.disc_area
