@@ -69,7 +69,6 @@ class BearingProfile:
 
     def __init__(self, path):
         self.scenario = load_bearing_scenario(path)
-        self.design = None
         self.sample_time = self.scenario.sample_time
         self.steps = self.scenario.steps
         self.hardware_id = ",".join(a.key for a in self.scenario.axes)

@@ -6,7 +6,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
 from ..config import ConfigError, Section, load_yaml
 from .rig import BearingAxis, BearingRig, load_bearing_rig
@@ -54,9 +53,6 @@ class BearingScenario:
     @property
     def steps(self) -> int:
         return int(round(self.duration / self.sample_time))
-
-    def sample_times(self) -> np.ndarray:
-        return np.arange(self.steps + 1) * self.sample_time
 
     def axis_seed(self, index: int) -> int:
         """Each axis draws its own noise sequence."""
