@@ -6,7 +6,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-
 from ..config import ConfigError, Section, load_yaml
 from .rig import BearingAxis, BearingRig, load_bearing_rig
 from .sensors import SensorNoise
