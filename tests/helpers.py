@@ -83,3 +83,14 @@ def assert_every_sample_recorded(bag, topics: dict[str, str], steps: int) -> dic
     for t, by_step in data.items():
         assert sorted(by_step) == list(range(steps + 1)), t
     return data
+
+
+def edited_yaml(tmp_path, source, edit, name: str) -> Path:
+    """tmp_path/name: the YAML of `source` (a path or an already loaded document, not changed)
+    after `edit(doc)`."""
+    import copy
+    doc = yaml.safe_load(Path(source).read_text()) if isinstance(source, (str, Path)) else copy.deepcopy(source)
+    edit(doc)
+    out = tmp_path / name
+    out.write_text(yaml.safe_dump(doc))
+    return out

@@ -1,24 +1,18 @@
 """Bad configuration: exit status 2 and one line naming the file, the key and the reason."""
 from __future__ import annotations
 
-import copy
-
 import pytest
 import yaml
 
 from amb_bringup.cli import main
-from helpers import CONFIG, RIG, SETUPS, amb_hil
+from helpers import CONFIG, RIG, SETUPS, amb_hil, edited_yaml
 
 RIG_DOC = yaml.safe_load(RIG.read_text())
 SCENARIO = CONFIG / "scenarios" / "beam_voltage.yaml"
 
 
 def write_rig(tmp_path, edit):
-    doc = copy.deepcopy(RIG_DOC)
-    edit(doc)
-    path = tmp_path / "rig.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
+    return edited_yaml(tmp_path, RIG_DOC, edit, "rig.yaml")
 
 
 def run_design(capsys, rig, setup="current2"):
@@ -83,6 +77,7 @@ def test_yaml_syntax_error_and_missing_file(tmp_path, capsys):
 @pytest.mark.parametrize("edit,key,reason", [
     (lambda d: d.__setitem__("amplifier", "current"), "amplifier", "cannot drive"),
     (lambda d: d.__setitem__("estimators", ["ukf"]), "estimators[0]", "unknown estimator"),
+    (lambda d: d.__setitem__("estimators", ["ekf_saturation", "flux_observer"]), "estimators[1]", "belongs to flux control"),
     (lambda d: d["test"]["reference_steps"][0].__setitem__("time", 5.0), "test.reference_steps[0].time", "before the end"),
     (lambda d: d["test"].__setitem__("initial_angle_fraction", 1.5), "test.initial_angle_fraction", "within the touchdown"),
     (lambda d: d.__setitem__("duration", 0), "duration", "must be positive"),
@@ -104,3 +99,38 @@ def test_cli_process_exits_2_without_traceback(tmp_path):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert proc.stderr.strip() == f"amb-hil: error: {rig}: magnet.turns: must be positive, got -560"
+
+
+SETUPS_DOC = yaml.safe_load(SETUPS.read_text())
+FLUX_SETUP_CASES = [
+    ("outer loop weights for four states", lambda d: d["flux"]["regulator"].__setitem__("state_max", [0.6, 0.1, 0.8, 0.8]),
+     "flux.regulator.state_max", "expected 2 numbers, got 4"),
+    ("noise for the outer states only", lambda d: d["flux"]["estimator"].__setitem__("process_std", [0.5, 0.5]),
+     "flux.estimator.process_std", "expected 4 numbers, got 2"),
+    ("no flux observer", lambda d: d["flux"].pop("flux_observer"), "flux.flux_observer", "missing key"),
+    ("unstable observer pole", lambda d: d["flux"]["flux_observer"].__setitem__("pole", 5000.0),
+     "flux.flux_observer.pole", "must be negative"),
+    ("pole slower than the coil", lambda d: d["flux"]["flux_observer"].__setitem__("pole", -50.0),
+     "flux.flux_observer.pole", "slower than the coil's own"),
+    ("flux observer in another setup", lambda d: d["voltage"].__setitem__("flux_observer", {"pole": -5000.0}),
+     "voltage.flux_observer", "only a setup of configuration flux"),
+]
+
+
+def write_setups(tmp_path, edit):
+    return edited_yaml(tmp_path, SETUPS_DOC, edit, "setups.yaml")
+
+
+@pytest.mark.parametrize("label,edit,key,reason", FLUX_SETUP_CASES, ids=[c[0] for c in FLUX_SETUP_CASES])
+def test_bad_flux_setup_gives_one_line(tmp_path, capsys, label, edit, key, reason):
+    setups = write_setups(tmp_path, edit)
+    code = main(["design", "--rig", str(RIG), "--setup", key.split(".")[0], "--setups", str(setups)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert_one_error_line(code, err, setups, key, reason)
+
+
+def test_flux_setup_with_the_wrong_number_of_weights_stops_the_process_with_status_2(tmp_path):
+    setups = write_setups(tmp_path, FLUX_SETUP_CASES[0][1])
+    proc = amb_hil("design", "--rig", RIG, "--setup", "flux", "--setups", setups)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == f"amb-hil: error: {setups}: flux.regulator.state_max: expected 2 numbers, got 4"

@@ -73,9 +73,10 @@ def test_run_command_on_a_bearing_scenario(tmp_path):
     bag = tmp_path / "hb.mcap"
     proc = amb_hil("run", scenario_file, "--out", bag, timeout=180)
     assert proc.returncode == 0, proc.stderr
-    assert "no estimator node" in proc.stderr and "dist peak [um]" in proc.stdout and f"bag: {bag} (321 samples)" in proc.stdout
+    assert "no estimator node" in proc.stderr, proc.stderr
+    assert "dist peak [um]" in proc.stdout and f"bag: {bag} (321 samples)" in proc.stdout, (proc.stdout, proc.stderr)
     bad = amb_hil("run", scenario_file, "--estimator", "ekf_saturation", "--out", bag)
-    assert bad.returncode == 2 and "--estimator" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    assert bad.returncode == 2 and "--estimator" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
 
 
 def test_bearing_controller_answers_bad_sensor_data_with_zero_volts(ros_node, tmp_path):  # noqa: F811

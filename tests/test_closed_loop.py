@@ -71,3 +71,25 @@ def test_noise_free_estimators_track_the_true_state_closely():
     err = np.abs(run.estimate - run.true_design_state)[run.time > 0.002]
     # the saturation EKF runs on the plant's own equations: errors far below the sensor noise level
     assert err[:, 0].max() < 0.01 * sc.rig.touchdown_angle
+
+
+@pytest.mark.parametrize("estimator", ["flux_observer", "ekf_saturation"])
+@pytest.mark.parametrize("name", ["beam_flux", "beam_flux_noise_free"])
+def test_flux_control_lifts_off_and_holds_the_reference(name, estimator):
+    """Paper 000 §2.1.3 on the nonlinear plant with either estimator: the beam drops onto the stop
+    (coil 2 starts at the 29 um gap with the bias current), lifts off, crosses zero, settles and
+    follows the step. The force is gap-independent, so no static error remains without noise."""
+    sc = load_beam_scenario(SCENARIOS / f"{name}.yaml")
+    run = run_beam(sc, estimator)
+    m = beam_metrics(run)
+    assert run.failure == "" and m.completed and m.stable
+    theta, limit = run.true_state[:, 0], sc.rig.touchdown_angle
+    assert theta.min() < 0.0 and run.time[np.argmax(theta < 0.0)] < 0.01    # crosses zero within 10 ms
+    assert np.all(np.abs(theta[run.time > 0.002]) < limit)                   # off the stop for good
+    tail = theta[-len(theta) // 10:]
+    assert run.true_currents.min() >= 0.0 and run.true_currents.max() < 0.5 * sc.rig.max_current
+    if sc.measurement_noise:      # the flux estimates' current noise moves the beam by a few 10 urad
+        assert abs(tail.mean() - run.reference[-1]) < 0.03 * limit and np.ptp(tail) < 0.1 * limit
+    else:
+        assert m.liftup_settling_ms < 10.0 and m.step_settling_ms < 10.0 and m.step_overshoot_pct < 10.0
+        assert abs(m.step_final_error_mrad) < 1e-4 * limit * 1e3

@@ -104,15 +104,16 @@ def test_a_second_correction_without_prediction_uses_the_corrected_covariance():
 def test_beam_estimators_split_into_predict_and_correct_give_the_offline_step_bit_for_bit():
     """What makes a lockstep graph run equal `amb-hil sim`: the node's predict-then-correct is
     the same arithmetic in the same order as the offline loop's step."""
-    from amb_core.beam.estimation import ESTIMATORS, BeamEstimator
+    from amb_core.beam.estimation import BeamEstimator, estimators_for
     from amb_core.beam.linear import operating_command
-    for setup in ("current2", "voltage"):
+    for setup in ("current2", "voltage", "flux"):
         d = design_beam(load_beam_rig(RIG), load_setup(SETUPS, setup))
-        amplifier = {"current2": AmplifierMode.IDEAL_CURRENT, "voltage": AmplifierMode.VOLTAGE}[setup]
+        amplifier = {"current2": AmplifierMode.IDEAL_CURRENT, "voltage": AmplifierMode.VOLTAGE,
+                     "flux": AmplifierMode.VOLTAGE}[setup]
         rng = np.random.default_rng(11)
         u0 = np.asarray(operating_command(d.rig, amplifier), float)
         y0 = d.model.y_op + np.concatenate([[1e-3], np.zeros(d.model.C.shape[0] - 1)])
-        for name in ESTIMATORS:
+        for name in estimators_for(setup):
             whole, split = (BeamEstimator(name, d, amplifier, y0) for _ in range(2))
             for k in range(20):
                 y = y0 + 1e-4 * rng.standard_normal(y0.size)

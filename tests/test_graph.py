@@ -60,17 +60,33 @@ def voltage_run(tmp_path_factory):
     return scenario_file, bag
 
 
-def test_lockstep_graph_equals_the_offline_run(voltage_run):
-    scenario_file, bag = voltage_run
+def assert_graph_run_equals_offline(scenario_file, bag, estimator):
     scenario = load_beam_scenario(scenario_file)
     design = design_beam(scenario.rig, scenario.setup)
-    offline = run_beam(scenario, "ekf_saturation", design)
-    graph = bag_to_run(bag, scenario, design, "ekf_saturation")
+    offline = run_beam(scenario, estimator, design)
+    graph = bag_to_run(bag, scenario, design, estimator)
     assert len(graph.time) == len(offline.time) == scenario.steps + 1
     for field in ("true_state", "true_currents", "flux_density", "voltage", "measurement", "estimate", "command"):
         a, b = getattr(graph, field), getattr(offline, field)
         scale = np.maximum(np.abs(b).max(axis=0), 1e-30)
         assert np.all(np.abs(a - b) <= 1e-9 * scale), field
+
+
+def test_lockstep_graph_equals_the_offline_run(voltage_run):
+    assert_graph_run_equals_offline(*voltage_run, "ekf_saturation")
+
+
+def test_lockstep_flux_control_graph_with_the_flux_observer_equals_the_offline_run(tmp_path):
+    """Flux control (§2.1.3): the flux observer in the estimator node, the flux loops in the
+    controller node; the estimate carries the angle states and both fluxes, named with units."""
+    scenario_file = short_scenario(tmp_path, "beam_flux", duration=0.004, step_time=0.002)
+    bag = tmp_path / "flux.mcap"
+    failure, code = run_graph(scenario_file, "flux_observer", bag, timeout_s=120)
+    assert failure == "" and code == 0
+    assert_graph_run_equals_offline(scenario_file, bag, "flux_observer")
+    estimates = read_by_step(bag, {"state_estimate": "/amb/state_estimate"})["state_estimate"]
+    assert estimates[0].estimator == "flux_observer"
+    assert list(estimates[0].state_names) == ["theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]"]
 
 
 def test_every_published_sample_is_in_the_bag(voltage_run):

@@ -15,7 +15,7 @@ from amb_core.hybrid.closed_loop import run_axis
 from amb_core.hybrid.metrics import high_frequency_share
 from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_core.step_response import overshoot_pct, settling_time
-from helpers import CONFIG, short_bearing_scenario
+from helpers import CONFIG, edited_yaml, short_bearing_scenario
 from test_bad_input import assert_one_error_line
 
 CASCADES = ("i_control", "b_control_ao", "b_control_so")
@@ -89,11 +89,7 @@ def test_compare_json(tmp_path, capsys):
 
 
 def bad_setups(tmp_path, edit):
-    doc = yaml.safe_load((CONFIG / "setups" / "bearing_control.yaml").read_text())
-    edit(doc["controllers"])
-    path = tmp_path / "setups.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
+    return edited_yaml(tmp_path, CONFIG / "setups" / "bearing_control.yaml", lambda d: edit(d["controllers"]), "setups.yaml")
 
 
 def run_sim(capsys, path):
@@ -125,10 +121,8 @@ def test_bad_controller_setup_is_one_line(tmp_path, capsys, controller, edit, ke
 
 
 def test_flux_density_control_needs_hall_sensors(tmp_path, capsys):
-    rig = yaml.safe_load((CONFIG / "rigs" / "hb.yaml").read_text())
-    rig["radial"]["hall_sensors"] = False
-    rig_path = tmp_path / "hb_no_hall.yaml"
-    rig_path.write_text(yaml.safe_dump(rig))
+    rig_path = edited_yaml(tmp_path, CONFIG / "rigs" / "hb.yaml", lambda d: d["radial"].__setitem__("hall_sensors", False),
+                           "hb_no_hall.yaml")
 
     def use(doc):
         doc["axes"]["hb.x"]["rig"] = str(rig_path)

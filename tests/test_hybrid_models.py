@@ -5,12 +5,11 @@ from __future__ import annotations
 import json
 
 import pytest
-import yaml
 
 from amb_bringup.cli import main
 from amb_core.bh_curve import MU0
 from amb_core.hybrid.rig import load_bearing_rig
-from helpers import CONFIG, paper002
+from helpers import CONFIG, edited_yaml, paper002
 from test_bad_input import assert_one_error_line
 
 HB, CB = CONFIG / "rigs" / "hb.yaml", CONFIG / "rigs" / "cb.yaml"
@@ -125,14 +124,6 @@ def test_design_json_prints_the_linearisation(capsys):
     assert x["axis"] == "hb.x" and x["k_x_n_per_m"] == pytest.approx(217.2e3, rel=0.005)
 
 
-def write(tmp_path, source, edit):
-    doc = yaml.safe_load(source.read_text())
-    edit(doc)
-    path = tmp_path / "rig.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
-
-
 @pytest.mark.parametrize("source, edit, key, reason", [
     (HB, lambda d: d["radial"].__setitem__("leakage", 1.2), "radial.leakage", "in (0, 1]"),
     (HB, lambda d: d["radial"].__setitem__("touchdown_clearance", 0.6e-3), "radial.touchdown_clearance", "smaller than air_gap"),
@@ -143,6 +134,6 @@ def write(tmp_path, source, edit):
     (CB, lambda d: d["magnets"].__setitem__("pm_flux", -1e-4), "magnets.pm_flux", "must be positive"),
 ])
 def test_bad_bearing_rig_is_one_line(tmp_path, capsys, source, edit, key, reason):
-    path = write(tmp_path, source, edit)
+    path = edited_yaml(tmp_path, source, edit, "rig.yaml")
     code = main(["design", "--rig", str(path)])
     assert_one_error_line(code, capsys.readouterr().err.strip().splitlines(), path, key, reason)

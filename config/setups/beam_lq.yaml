@@ -32,3 +32,24 @@ current4_20us:       # (b) at the paper's default 20 us, to check the paper's ne
   sample_time: 20.0e-6
   regulator: {state_max: [0.6, 0.1, 0.8, 0.8], input_max: 0.3}
   estimator: {process_std: [0.5, 0.5, 50.0, 50.0], measurement_std: [0.01, 0.01, 0.01]}
+
+# (d) flux control, §2.1.3 (amb_core.beam.flux_control), on the voltage amplifier.
+# regulator: the outer LQ loop on J theta'' = r f (eq. (8)), states (theta, theta_dot) with the
+#   weights of eqs. (23)-(24); its input is the net force reference f_r, input_max a fraction of
+#   2 f0 = 286 N (f0 = Phi0^2/(mu0 S), the bias pull of one magnet: |f_r| <= 2 f0 keeps both
+#   magnets' shares of eq. (14) unclipped). 0.15, half the 0.3 of eqs. (23)-(24): the design
+#   model leaves out the 2000 rad/s flux loops; with 0.15 the outer poles are -446+-445j and the
+#   pair with the loops in -493+-735j (damping 0.56, `amb-hil design --setup flux`); with 0.3
+#   (edit input_max and run the same) they are -630+-630j and -479+-1137j (damping 0.39).
+# estimator: the noise model of (c), in the sensors' coordinates (theta, theta_dot, i1, i2),
+#   mapped into the flux states by eq. (13) at bias: the EKFs see the same noise as in (c). The
+#   flux observer's angle filter takes the (theta, theta_dot) and theta entries.
+# flux_observer.pole: the linearised pole of eq. (15) at bias [1/s], where the linearised EKF
+#   puts its two flux poles (Table 2 (c): -5000 1/s), 2.5 omega_bw: the flux estimate settles
+#   well inside the 2000 rad/s flux loop, and the comparison with the EKF is at equal speed.
+flux:
+  configuration: flux
+  sample_time: 20.0e-6
+  regulator: {state_max: [0.6, 0.1], input_max: 0.15}
+  estimator: {process_std: [0.5, 0.5, 50.0, 50.0], measurement_std: [0.01, 0.01, 0.01]}
+  flux_observer: {pole: -5000.0}

@@ -90,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("design", help="LQ regulator and estimator of a setup: gains and closed-loop eigenvalues")
     d.add_argument("--rig", required=True, help="rig file, e.g. config/rigs/beam_saturating.yaml or config/rigs/hb.yaml")
-    d.add_argument("--setup", help="setup name in the setups file: current2, current4, voltage (beam rigs, required); "
+    d.add_argument("--setup", help="setup name in the setups file: current2, current4, voltage, flux (beam rigs, required); "
                                    "a controller of config/setups/bearing_control.yaml (bearing rigs, optional)")
     d.add_argument("--setups", default=None, help="setups file (default: config/setups/beam_lq.yaml or bearing_control.yaml)")
     d.add_argument("--sample-time", type=float, help="bearing rigs: sample time of the controller design [s] (default 31.25e-6)")

@@ -97,3 +97,24 @@ def steady_state_for_output(A, B, C_row, value: float) -> tuple[np.ndarray, np.n
     rhs[-1] = value
     sol = np.linalg.pinv(lhs) @ rhs
     return sol[:n], sol[n:]
+
+
+def sampled_estimator_loop(Ap_d, Bp_d, Cp, P, Q_u, W, K) -> np.ndarray:
+    """Discrete closed loop, state (x_plant[k], x_estimate[k-1]), of the sampled plant with any
+    estimator linear(ised) as x[k] = P x[k-1] + Q_u u[k-1] + W y[k] and u[k] = -K x[k]
+    (the filter form above is P = (I - M C) Ad, Q_u = (I - M C) Bd, W = M)."""
+    P_cl = P - Q_u @ K
+    top = np.hstack([Ap_d - Bp_d @ K @ W @ Cp, -Bp_d @ K @ P_cl])
+    bottom = np.hstack([W @ Cp, P_cl])
+    return np.vstack([top, bottom])
+
+
+def central_differences(f, x0, steps) -> np.ndarray:
+    """Jacobian df/dx at x0 by central differences with one step per coordinate (f: vector in, vector out)."""
+    x0 = np.asarray(x0, dtype=float)
+    columns = []
+    for j, h in enumerate(steps):
+        d = np.zeros_like(x0)
+        d[j] = h
+        columns.append((np.asarray(f(x0 + d), float) - np.asarray(f(x0 - d), float)) / (2.0 * h))
+    return np.column_stack(columns)

@@ -1,4 +1,4 @@
-"""Magnetic circuit of one horseshoe electromagnet with its air gap, paper 000 eqs. (1)-(5), (9)-(10), (13).
+"""Magnetic circuit of one horseshoe electromagnet with its air gap, paper 000 eqs. (1)-(5), (9)-(10), (13), (14).
 
 Two models share one interface so that every consumer (plant, linearisation, EKF) can run
 on either:
@@ -26,6 +26,12 @@ class Electromagnet:
 def force_from_flux(phi: float, pole_area: float) -> float:
     """Attractive force of one electromagnet [N], eq. (11b): Phi^2 / (mu0 S)."""
     return phi * phi / (MU0 * pole_area)
+
+
+def flux_for_force(force: float, pole_area: float) -> float:
+    """eq. (14): the flux Phi = sqrt(f mu0 S) [Wb] with which one electromagnet pulls with
+    `force` >= 0 [N], the inverse of `force_from_flux`."""
+    return (force * MU0 * pole_area) ** 0.5
 
 
 class SaturatingCircuit:

@@ -16,7 +16,8 @@ Malformed messages (wrong length, NaN/Inf, a step from the past that was never e
 rejected and counted on /diagnostics; they never reach the filter.
 
 Parameters (besides those of every graph node, amb_ros.graph_node): estimator (steady_state |
-ekf_saturation | ekf_classical), mode (lockstep | free_running).
+ekf_saturation | ekf_classical, and flux_observer for a flux-control setup; any the scenario
+lists), mode (lockstep | free_running).
 """
 from __future__ import annotations
 

@@ -11,7 +11,8 @@ import numpy as np
 from ..controllers import LQStateFeedback
 from .design import BeamDesign, design_beam
 from .estimation import BeamEstimator
-from .linear import command_offset
+from .flux_control import FluxStateFeedback
+from .linear import DESIGN_COORDINATES, command_offset
 from .plant import BeamPlant
 from .scenario import BeamScenario
 from .sensors import BeamSensors, sensor_noise_std
@@ -36,6 +37,8 @@ class BeamRun:
 
     @property
     def true_design_state(self) -> np.ndarray:
+        if DESIGN_COORDINATES[self.design.setup.configuration] == "flux":
+            return self.true_state
         n = self.estimate.shape[1]
         full = np.column_stack([self.true_state[:, :2], self.true_currents])
         return full[:, :n]
@@ -45,7 +48,9 @@ def make_sensors(design: BeamDesign, scenario: BeamScenario) -> BeamSensors:
     return BeamSensors(*sensor_noise_std(design), scenario.seed, scenario.measurement_noise)
 
 
-def make_controller(design: BeamDesign, scenario: BeamScenario) -> LQStateFeedback:
+def make_controller(design: BeamDesign, scenario: BeamScenario) -> LQStateFeedback | FluxStateFeedback:
+    if design.flux is not None:
+        return FluxStateFeedback(design.rig, design.flux)
     m = design.model
     return LQStateFeedback(design.K, m.A, m.B, m.C, m.x_op, m.u_op, command_offset(design.rig, m, scenario.amplifier))
 

@@ -4,6 +4,14 @@ and their closed-loop check on the full linearised plant (amplifier dynamics inc
 A design is made on the model of its configuration (Appendix B). Whether it also stabilises
 the plant it will run on is a separate question: configuration (a) ignores the current loop,
 so its loop is checked again with the 2000 rad/s current loop and the motion voltage in.
+
+Flux control (`flux`, §2.1.3, beam.flux_control) has two models: its position loop is an LQ
+design on the rigid body (eq. (8)); its estimators see the voltage-amplifier plant in flux
+coordinates, linearised at the bias flux of the saturating circuit (the flux the scheme holds,
+so the steady-state filter's operating point is the plant's). The estimator noise is given in
+the sensors' coordinates (theta, theta_dot, i1, i2) as for (c) and mapped into flux coordinates
+with eq. (13) linearised there (the map the EKFs of (b) and (c) apply to their flux states): the
+EKF of `flux` is the EKF of `voltage`, reporting its flux states instead of currents.
 """
 from __future__ import annotations
 
@@ -14,9 +22,11 @@ import numpy as np
 
 from .. import design as lin
 from ..amplifier import AmplifierMode
-from ..config import load_yaml
+from ..config import ConfigError, load_yaml
+from .flux_control import FluxControlDesign, FluxStateFeedback, bias_force, design_flux_control
+from .flux_observer import flux_observer_of
 from .linear import (CONFIGURATIONS, LinearModel, amplifier_of, design_model, flux_state_linearization,
-                     flux_to_current_coordinates)
+                     flux_to_current_coordinates, flux_to_current_transform)
 from .rig import BeamRig
 
 
@@ -31,10 +41,12 @@ class BeamSetup:
     estimator_process_std: tuple[float, ...]
     estimator_measurement_std: tuple[float, ...]
     source: str = ""
+    flux_observer_pole: float | None = None    # flux only: linearised pole of eq. (15) at bias [1/s]
 
 
-STATE_COUNT = {"current2": 2, "current4": 4, "voltage": 4}
-OUTPUT_COUNT = {"current2": 1, "current4": 3, "voltage": 3}
+STATE_COUNT = {"current2": 2, "current4": 4, "voltage": 4, "flux": 4}    # estimator noise states
+REGULATOR_STATE_COUNT = {**STATE_COUNT, "flux": 2}                    # flux: the outer loop's (theta, theta_dot)
+OUTPUT_COUNT = {"current2": 1, "current4": 3, "voltage": 3, "flux": 3}
 
 
 def load_setup(path: str | Path, name: str) -> BeamSetup:
@@ -45,19 +57,33 @@ def load_setup(path: str | Path, name: str) -> BeamSetup:
     configuration = s.text("configuration", choices=set(CONFIGURATIONS))
     reg, est = s.section("regulator"), s.section("estimator")
     n, p = STATE_COUNT[configuration], OUTPUT_COUNT[configuration]
+    pole = None
+    if configuration == "flux":
+        obs = s.section("flux_observer")
+        pole = obs.number("pole")
+        if pole >= 0.0:
+            raise obs.error("pole", f"must be negative (a stable observer), got {pole:g}")
+    elif s.has("flux_observer"):
+        raise s.error("flux_observer", f"only a setup of configuration flux has a flux observer, this one is {configuration}")
     return BeamSetup(
         name=name, configuration=configuration,
         sample_time=s.number("sample_time", positive=True),
-        regulator_state_max=tuple(reg.numbers("state_max", length=n, positive=True)),
+        regulator_state_max=tuple(reg.numbers("state_max", length=REGULATOR_STATE_COUNT[configuration], positive=True)),
         regulator_input_max=reg.number("input_max", positive=True),
         estimator_process_std=tuple(est.numbers("process_std", length=n, positive=True)),
         estimator_measurement_std=tuple(est.numbers("measurement_std", length=p, positive=True)),
-        source=str(path))
+        source=str(path), flux_observer_pole=pole)
 
 
 def state_scales(rig: BeamRig, configuration: str) -> np.ndarray:
+    """Scales of the estimator noise states (flux: the sensors' coordinates, as for voltage)."""
     base = [rig.touchdown_angle, rig.max_rate]
     return np.array(base if configuration == "current2" else base + [rig.max_current] * 2)
+
+
+def regulator_state_scales(rig: BeamRig, configuration: str) -> np.ndarray:
+    """Bryson scales of the regulator states: flux control's outer loop has (theta, theta_dot) only."""
+    return state_scales(rig, configuration)[:REGULATOR_STATE_COUNT[configuration]]
 
 
 def output_scales(rig: BeamRig, configuration: str) -> np.ndarray:
@@ -65,6 +91,9 @@ def output_scales(rig: BeamRig, configuration: str) -> np.ndarray:
 
 
 def input_scale(rig: BeamRig, configuration: str) -> float:
+    """i_max, u_dc (voltage, §4.2), or for flux the force scale 2 f0 (beam.flux_control)."""
+    if configuration == "flux":
+        return 2.0 * bias_force(rig)
     return rig.dc_link_voltage if configuration == "voltage" else rig.max_current
 
 
@@ -101,6 +130,7 @@ class BeamDesign:
     M: np.ndarray                   # discrete filter-form estimator gain
     P_prior: np.ndarray             # its steady-state prior covariance (design coordinates)
     checks: list[ClosedLoopCheck] = field(default_factory=list)
+    flux: FluxControlDesign | None = None   # flux control: outer loop, flux loops, flux observer
 
     @property
     def sample_time(self) -> float:
@@ -122,6 +152,8 @@ def measurement_std_si(rig: BeamRig, configuration: str, measurement_std) -> np.
 
 def design_beam(rig: BeamRig, setup: BeamSetup) -> BeamDesign:
     c = setup.configuration
+    if c == "flux":
+        return design_flux_beam(rig, setup)
     model = design_model(rig, c, rig.circuit(saturating=False))
     Qr = lin.bryson(np.array(setup.regulator_state_max) * state_scales(rig, c))
     Rr = lin.bryson([setup.regulator_input_max * input_scale(rig, c)] * 2)
@@ -134,6 +166,81 @@ def design_beam(rig: BeamRig, setup: BeamSetup) -> BeamDesign:
                    lin.sorted_eigenvalues(est_poles), Ad, Bd, M, P_prior)
     d.checks.extend(closed_loop_checks(d))
     return d
+
+
+def design_flux_beam(rig: BeamRig, setup: BeamSetup) -> BeamDesign:
+    """Flux control (module docstring): K and regulator poles are the outer loop's (f_r = -K x on
+    (theta, theta_dot)); model, Q, L, M, P_prior the estimator design in flux coordinates."""
+    c, dt = setup.configuration, setup.sample_time
+    model = design_model(rig, c, rig.circuit(saturating=True))
+    Q_sensors, R = estimator_noise(rig, c, setup.estimator_process_std, setup.estimator_measurement_std)
+    T_inv = np.linalg.inv(flux_to_current_transform(model.C))    # model.C: dy/dx of eq. (13) at the bias flux
+    Q = T_inv @ Q_sensors @ T_inv.T
+    L, est_poles = lin.kalman_estimator(model.A, model.C, Q, R)
+    Ad, Bd = lin.zoh(model.A, model.B, dt)
+    M, P_prior = lin.discrete_kalman_gain(Ad, model.C, Q, R, dt)
+    Qr = lin.bryson(np.array(setup.regulator_state_max) * regulator_state_scales(rig, c))
+    Rr = lin.bryson([setup.regulator_input_max * input_scale(rig, c)])
+    try:
+        flux = design_flux_control(rig, Qr, Rr, Q_sensors[:2, :2], R[:1, :1], setup.flux_observer_pole, dt)
+    except ValueError as exc:     # an observer pole the rig's coil cannot have
+        raise ConfigError(setup.source, f"{setup.name}.flux_observer.pole", str(exc)) from None
+    d = BeamDesign(rig, setup, model, Qr, Rr, Q, R, flux.K, L, flux.outer_poles, lin.sorted_eigenvalues(est_poles),
+                   Ad, Bd, M, P_prior, flux=flux)
+    d.checks.extend(flux_closed_loop_checks(d))
+    return d
+
+
+# central-difference steps of the flux scheme's linearisation: theta, theta_dot, Phi1, Phi2 / u / (theta, i1, i2)
+_STATE_STEPS = np.array([1e-7, 1e-4, 1e-10, 1e-10])
+_INPUT_STEPS = np.array([1e-4, 1e-4])
+_OUTPUT_STEPS = np.array([1e-7, 1e-6, 1e-6])
+
+
+def flux_feedback_gain(d: BeamDesign) -> np.ndarray:
+    """K_eq with du = -K_eq dx_hat: the flux controller (outer LQ, eq. (14), flux loops) linearised
+    at the operating point by central differences of the code that runs."""
+    controller = FluxStateFeedback(d.rig, d.flux)
+    return -lin.central_differences(controller.command, d.model.x_op, _STATE_STEPS)
+
+
+def flux_observer_step_matrices(d: BeamDesign) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P, Q_u, W) of the flux observer's sample, linearised at the operating point by central
+    differences of the code that runs: dx[k] = P dx[k-1] + Q_u du[k-1] + W dy[k]."""
+    m = d.model
+    obs = flux_observer_of(d, 0.0)
+
+    def step(x_prev, u, y):
+        obs.reset(x_prev)
+        obs.predict(u)
+        return obs.correct(y).state
+    x, u, y = m.x_op, m.u_op, m.y_op
+    return (lin.central_differences(lambda v: step(v, u, y), x, _STATE_STEPS),
+            lin.central_differences(lambda v: step(x, v, y), u, _INPUT_STEPS),
+            lin.central_differences(lambda v: step(x, u, v), y, _OUTPUT_STEPS))
+
+
+def flux_closed_loop_checks(d: BeamDesign) -> list[ClosedLoopCheck]:
+    """The flux scheme linearised on the plant it runs on. Its design model is that plant (the
+    voltage amplifier and saturating iron linearised at the bias flux). An ideal-iron plant would
+    come to rest elsewhere (the feed-forward's and the observer's eq. (13) are the saturating
+    one), so the loop is not linearised on it."""
+    m, K = d.model, flux_feedback_gain(d)
+    plant = "full plant (saturating iron at bias, voltage amplifier)"
+    checks = [ClosedLoopCheck(f"{plant}, flux loops + LQ, state feedback",
+                              lin.sorted_eigenvalues(np.linalg.eigvals(m.A - m.B @ K)), with_estimator=False),
+              ClosedLoopCheck(f"{plant}, with the steady-state estimator",
+                              lin.sorted_eigenvalues(np.linalg.eigvals(lin.output_feedback_loop(m.A, m.B, m.C, m.A, m.B, m.C,
+                                                                                                 K, d.L))))]
+    ts = f"sampled at Ts = {d.sample_time * 1e6:g} us"
+    z = np.linalg.eigvals(lin.sampled_output_feedback_loop(d.Ad, d.Bd, m.C, d.Ad, d.Bd, m.C, K, d.M))
+    checks.append(ClosedLoopCheck(f"{plant} {ts}, discrete steady-state estimator",
+                                  lin.sorted_eigenvalues(lin.continuous_equivalent(z, d.sample_time))))
+    P, Qu, W = flux_observer_step_matrices(d)
+    z = np.linalg.eigvals(lin.sampled_estimator_loop(d.Ad, d.Bd, m.C, P, Qu, W, K))
+    checks.append(ClosedLoopCheck(f"{plant} {ts}, flux observer",
+                                  lin.sorted_eigenvalues(lin.continuous_equivalent(z, d.sample_time))))
+    return checks
 
 
 def full_plant(rig: BeamRig, configuration: str, saturating: bool, amplifier: AmplifierMode | None = None):

@@ -1,10 +1,14 @@
 """The beam's estimators (paper 000 §2.2, §4): steady-state linearised Kalman filter and the EKF
-with the saturation model (eq. (4)) or the classical model (eq. (5)).
+with the saturation model (eq. (4)) or the classical model (eq. (5)); for flux control (§2.1.3)
+also the flux observer of eq. (15) (beam.flux_observer).
 
 Every estimator reports the state of its design's configuration in absolute SI units:
-(theta, theta_dot) for current2, (theta, theta_dot, i1, i2) for current4 and voltage, with the
-covariance in those coordinates. The EKFs of current4/voltage run on flux states internally
-(their currents follow from eq. (13)) and map state and covariance through the Jacobian.
+(theta, theta_dot) for current2, (theta, theta_dot, i1, i2) for current4 and voltage,
+(theta, theta_dot, Phi1, Phi2) for flux, with the covariance in those coordinates. The EKFs of
+current4/voltage/flux run on flux states internally (their currents follow from eq. (13)): for
+current4 and voltage they map state and covariance through the Jacobian of eq. (13), for flux
+the design coordinates are their own states and they report them as they are. Their noise
+intensities come from the design in its coordinates and go the other way (for flux: unchanged).
 
 Discretisation of the EKF process, eq. (17): explicit Euler x+ = x + Ts f(x, u), so its exact
 Jacobian is F = I + Ts df/dx (first-order series expansion). Noise intensities of the design
@@ -18,10 +22,18 @@ from ..amplifier import AmplifierMode
 from ..design import sampled_noise
 from ..estimators import Estimate, ExtendedKalmanFilter, SteadyStateKalmanFilter
 from .design import BeamDesign
-from .linear import amplifier_of, command_offset, flux_to_current_coordinates, flux_to_current_transform
+from .flux_observer import flux_observer_of
+from .linear import DESIGN_COORDINATES, amplifier_of, command_offset, flux_to_current_coordinates, flux_to_current_transform
 from .models import AngleStateModel, FluxStateModel
 
-ESTIMATORS = ("steady_state", "ekf_saturation", "ekf_classical")
+ESTIMATORS = ("steady_state", "ekf_saturation", "ekf_classical")    # every configuration has these
+FLUX_ESTIMATORS = ("flux_observer",)                                  # and configuration flux this one too
+ALL_ESTIMATORS = ESTIMATORS + FLUX_ESTIMATORS
+
+
+def estimators_for(configuration: str) -> tuple[str, ...]:
+    """The estimators a design of this configuration can run."""
+    return ALL_ESTIMATORS if configuration == "flux" else ESTIMATORS
 
 
 class BeamEstimator:
@@ -37,22 +49,31 @@ class BeamEstimator:
         self._to_design = None
         # command sent to the amplifier -> input of the design model (the flux-state EKFs take the command itself)
         self._command_offset = command_offset(design.rig, m, amplifier)
+        configuration = design.setup.configuration
+        if name not in estimators_for(configuration):
+            raise ValueError(f"unknown estimator {name!r} for configuration {configuration}")
         if name == "steady_state":
             self.filter = SteadyStateKalmanFilter(design.Ad, design.Bd, m.C, design.M, m.x_op, m.u_op, m.y_op, x0)
             return
-        if name not in ESTIMATORS:
-            raise ValueError(f"unknown estimator {name!r}")
+        if name == "flux_observer":     # takes the voltage command itself
+            self.filter = flux_observer_of(design, x0[0])
+            self._command_offset = np.zeros(2)
+            return
         circuit = design.rig.circuit(saturating=(name == "ekf_saturation"))
-        if design.setup.configuration == "current2":
+        coordinates = DESIGN_COORDINATES[configuration]
+        if coordinates == "angle":
             model = AngleStateModel(design.rig, circuit)
             Q, P0 = design.Q, design.P_prior
         else:
-            model = FluxStateModel(design.rig, circuit, amplifier_of(design.setup.configuration))
-            x_flux_op = np.array(model.equilibrium(0.0, (design.rig.bias_current,) * 2))
-            T_inv = np.linalg.inv(flux_to_current_coordinates(model, x_flux_op))
-            Q, P0 = T_inv @ design.Q @ T_inv.T, T_inv @ design.P_prior @ T_inv.T
+            model = FluxStateModel(design.rig, circuit, amplifier_of(configuration))
+            if coordinates == "current":     # design coordinates -> the EKF's flux states, at its own bias point
+                x_flux_op = np.array(model.equilibrium(0.0, (design.rig.bias_current,) * 2))
+                T_inv = np.linalg.inv(flux_to_current_coordinates(model, x_flux_op))
+                Q, P0 = T_inv @ design.Q @ T_inv.T, T_inv @ design.P_prior @ T_inv.T
+                self._to_design = model
+            else:                            # flux: the design coordinates are the EKF's states
+                Q, P0 = design.Q, design.P_prior
             x0 = np.array(model.equilibrium(x0[0], (design.rig.bias_current,) * 2))
-            self._to_design = model
             self._command_offset = np.zeros(2)
         eye = np.eye(len(model.state_names))
 

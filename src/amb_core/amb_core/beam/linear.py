@@ -4,11 +4,15 @@
 - current4 (b): current control with the current loop: x = (theta, theta_dot, di1, di2),
   u = (di_r1, di_r2), y = (theta, di1, di2).
 - voltage  (c): voltage control: x as (b), u = (du1, du2), y as (b).
+- flux     (d): flux control (§2.1.3) on the voltage amplifier: x = (theta, theta_dot, dPhi1,
+  dPhi2) in flux coordinates, u = (du1, du2), y as (b). Its position loop is designed on the
+  rigid body alone (`rigid_body_model`, eq. (8)); this model is the plant its estimators see.
 
 All are Jacobians of the nonlinear models in `models.py` at the operating point (theta = 0,
 both coils at the bias current i0). For (b) and (c) the flux-state Jacobian is brought into
 current coordinates with di_k = (di/dPhi) dPhi_k + (di/dl) dl_k (eq. (13)); with ideal iron this
 gives the textbook form L di/dt = u - R i - k_u dl/dt with k_i, k_x, L, k_u of eqs. (7), (10).
+(d) keeps the flux coordinates: its controller closes its inner loops on the (estimated) fluxes.
 """
 from __future__ import annotations
 
@@ -17,11 +21,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..amplifier import AmplifierMode
-from .models import ANGLE_STATE_NAMES, AngleStateModel, FluxStateModel
+from .models import ANGLE_STATE_NAMES, FLUX_STATE_NAMES, AngleStateModel, FluxStateModel
 from .rig import BeamRig
 
-CONFIGURATIONS = ("current2", "current4", "voltage")
+CONFIGURATIONS = ("current2", "current4", "voltage", "flux")
 CURRENT_STATE_NAMES = ANGLE_STATE_NAMES + ("current_1[A]", "current_2[A]")
+# the coordinates of each configuration's design state (what its estimators report)
+DESIGN_COORDINATES = {"current2": "angle", "current4": "current", "voltage": "current", "flux": "flux"}
 
 
 @dataclass(frozen=True)
@@ -39,7 +45,8 @@ class LinearModel:
 
 
 def amplifier_of(configuration: str) -> AmplifierMode:
-    return AmplifierMode.VOLTAGE if configuration == "voltage" else AmplifierMode.CURRENT
+    """The amplifier a configuration drives: flux control (d) drives voltage amplifiers too."""
+    return AmplifierMode.VOLTAGE if configuration in ("voltage", "flux") else AmplifierMode.CURRENT
 
 
 def operating_command(rig: BeamRig, amplifier: AmplifierMode) -> np.ndarray:
@@ -102,6 +109,9 @@ def design_model(rig: BeamRig, configuration: str, circuit) -> LinearModel:
         raise ValueError(f"unknown configuration {configuration!r}")
     amplifier = amplifier_of(configuration)
     model, A_f, B_f, x_op, u_op = flux_state_linearization(rig, circuit, amplifier)
+    if configuration == "flux":
+        return LinearModel(A_f, B_f, model.output_jacobian(x_op), x_op, u_op, model.output(x_op),
+                           FLUX_STATE_NAMES, ("voltage_1[V]", "voltage_2[V]"), FluxStateModel.output_names)
     T = flux_to_current_coordinates(model, x_op)
     T_inv = np.linalg.inv(T)
     C = np.zeros((3, 4))
@@ -110,3 +120,14 @@ def design_model(rig: BeamRig, configuration: str, circuit) -> LinearModel:
     inputs = ("current_ref_1" + unit, "current_ref_2" + unit) if unit == "[A]" else ("voltage_1[V]", "voltage_2[V]")
     return LinearModel(T @ A_f @ T_inv, T @ B_f, C, np.array([0.0, 0.0, i0, i0]), u_op,
                        np.array([0.0, i0, i0]), CURRENT_STATE_NAMES, inputs, FluxStateModel.output_names)
+
+
+def rigid_body_model(rig: BeamRig) -> LinearModel:
+    """The outer design model of flux control (d), eq. (8): J theta'' = r f. With the flux loops
+    closed the magnetic force is (Phi2^2 - Phi1^2)/(mu0 S) (eq. (11b)), whatever the gaps, so the
+    position loop sees neither the negative stiffness k_x nor k_i: x = (theta, theta_dot),
+    u = the net force f [N] (positive towards +theta), y = theta."""
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [rig.arm_length / rig.inertia]])
+    return LinearModel(A, B, np.array([[1.0, 0.0]]), np.zeros(2), np.zeros(1), np.zeros(1),
+                       ANGLE_STATE_NAMES, ("force[N]",), ("theta[rad]",))

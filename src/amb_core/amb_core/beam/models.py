@@ -43,6 +43,12 @@ def pole_fluxes(rig: BeamRig, circuit, theta: float, currents) -> tuple[float, f
     return s * circuit.flux_density(currents[0], l1), s * circuit.flux_density(currents[1], l2)
 
 
+def bias_flux(rig: BeamRig) -> float:
+    """Phi0 = S B(i0, l0) [Wb]: the flux of either coil at bias with the beam at theta = 0, on the
+    saturating circuit (eq. (3)). Flux control (§2.1.3) holds both coils around it."""
+    return pole_fluxes(rig, rig.circuit(saturating=True), 0.0, (rig.bias_current, rig.bias_current))[0]
+
+
 class FluxStateModel:
     """x = (theta, theta_dot, Phi1, Phi2); u = coil current references [A] (current amplifier)
     or coil voltages [V] (voltage amplifier); y = (theta, i1, i2).

@@ -53,6 +53,13 @@ class BeamRig:
         return self.current_loop_bandwidth * self.nominal_inductance
 
     @property
+    def flux_loop_gain(self) -> float:
+        """K_Phi of the proportional flux loop u = K_Phi (Phi_r - Phi_es) of §2.1.3, chosen as the
+        paper says "analogically to K_c": the coil's flux obeys N dPhi/dt = u - R i (eq. (12)), as
+        its current obeys L di/dt = u - R i, so K_Phi = omega_bw N gives K_Phi / N = omega_bw [V/Wb]."""
+        return self.current_loop_bandwidth * self.magnet.turns
+
+    @property
     def nominal_inductance(self) -> float:
         """L = mu0 S N^2 / (2 l0), eq. (10) (ideal iron)."""
         return inductance(IdealIronCircuit(self.magnet), self.bias_current, self.nominal_gap)

@@ -10,7 +10,8 @@ import numpy as np
 from ..amplifier import AmplifierMode
 from ..config import ConfigError, Section, load_yaml
 from .design import BeamSetup, load_setup
-from .estimation import ESTIMATORS
+from .estimation import ALL_ESTIMATORS, estimators_for
+from .linear import amplifier_of
 from .rig import BeamRig, load_beam_rig
 
 
@@ -73,12 +74,16 @@ def load_beam_scenario(path: str | Path) -> BeamScenario:
     if amplifier is AmplifierMode.IDEAL_CURRENT and setup.configuration != "current2":
         raise top.error("amplifier", f"an ideal current source leaves no coil dynamics for configuration "
                                      f"{setup.configuration}; only current2 can run on it")
-    if (amplifier is AmplifierMode.VOLTAGE) != (setup.configuration == "voltage"):
+    if (amplifier is AmplifierMode.VOLTAGE) != (amplifier_of(setup.configuration) is AmplifierMode.VOLTAGE):
         raise top.error("amplifier", f"configuration {setup.configuration} cannot drive a {amplifier.value} amplifier")
     estimators = top.sequence("estimators")
+    usable = estimators_for(setup.configuration)
     for i, name in enumerate(estimators):
-        if name not in ESTIMATORS:
-            raise ConfigError(top.file, f"estimators[{i}]", f"unknown estimator {name!r}; choose from {', '.join(ESTIMATORS)}")
+        if name not in ALL_ESTIMATORS:
+            raise ConfigError(top.file, f"estimators[{i}]", f"unknown estimator {name!r}; choose from {', '.join(usable)}")
+        if name not in usable:
+            raise ConfigError(top.file, f"estimators[{i}]", f"{name} belongs to flux control; setup {setup.name} is "
+                                                           f"configuration {setup.configuration}")
     duration = top.number("duration", positive=True)
     test = top.section("test")
     initial = test.number("initial_angle_fraction") * rig.touchdown_angle
