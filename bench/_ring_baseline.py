@@ -6,7 +6,10 @@ PRIORITY (SCHED_FIFO; 0 or absent: ordinary), as `realtime_priority` sets it for
 
     python bench/_ring_baseline.py ROLE STEPS NAMESPACE [PRIORITY]
     ROLE: plant | estimator | controller | sink
-The plant role prints "steps_per_s <value>" when done.
+The plant role prints "steps_per_s <value> stalls <count>" when done. Like the real plant it
+publishes sample k again when its command has not come within STALL_S (a ring under SCHED_FIFO
+on two cores was seen to lose a message and hang), and the estimator answers a repeated sample
+again, so a lost message costs the baseline what it costs the real graph.
 """
 from __future__ import annotations
 
@@ -27,6 +30,7 @@ from amb_ros.scheduling import lower_process_priority, make_process_realtime
 from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
 
 DT = 20e-6
+STALL_S = 0.2    # the real plant's stall_timeout
 
 
 def main() -> int:
@@ -37,7 +41,7 @@ def main() -> int:
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(f"baseline_{role}")
     topic = lambda name: full_name(ns, name)  # noqa: E731
-    state = {"done": False, "k": 0}
+    state = {"done": False, "k": 0, "sent": 0.0, "stalls": 0}
     if role == "plant":
         pubs = {n: node.create_publisher(getattr(amb_msg, t), topic(n), GRAPH_QOS) for n, t in SENSOR_TOPICS.items()}
         clock = node.create_publisher(Clock, "/clock", GRAPH_QOS)
@@ -49,6 +53,7 @@ def main() -> int:
             pubs["flux_density"].publish(fill(amb_msg.FluxDensity(flux_density=[0.0, 0.0]), k, DT))
             pubs["sim/true_state"].publish(fill(amb_msg.TrueState(state_names=["a"] * 6, state=[0.0] * 6), k, DT))
             clock.publish(Clock(clock=stamp(k, DT)))
+            state["sent"] = time.monotonic()
 
         def on_command(msg):
             if msg.step != state["k"]:
@@ -69,13 +74,19 @@ def main() -> int:
         pub = node.create_publisher(amb_msg.StateEstimate, topic("state_estimate"), GRAPH_QOS)
         seen = {"angle": set(), "current": set(), "command": set()}
 
+        def estimate(k):
+            pub.publish(fill(amb_msg.StateEstimate(estimator="x", state_names=["a"] * 4, state=[0.0] * 4,
+                                                   covariance=[0.0] * 16, innovation=[0.0] * 3), k, DT))
+
         def make(kind):
             def cb(msg):
+                if kind == "angle" and msg.step < state["k"]:
+                    estimate(msg.step)     # a repeated sample: answer it again
+                    return
                 seen[kind].add(msg.step)
                 k = state["k"]
                 while k in seen["angle"] and k in seen["current"] and (k == 0 or k - 1 in seen["command"]):
-                    pub.publish(fill(amb_msg.StateEstimate(estimator="x", state_names=["a"] * 4, state=[0.0] * 4,
-                                                           covariance=[0.0] * 16, innovation=[0.0] * 3), k, DT))
+                    estimate(k)
                     k += 1
                 state["k"] = k
             return cb
@@ -105,13 +116,16 @@ def main() -> int:
             print(refused, file=sys.stderr)
     deadline = time.monotonic() + 600
     while not state["done"] and not stop and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.1)
+        executor.spin_once(timeout_sec=0.05 if role == "plant" else 0.1)
+        if role == "plant" and time.monotonic() - state["sent"] > STALL_S:
+            state["stalls"] += 1
+            publish(state["k"])
         if role != "plant" and node.count_publishers(topic("angle")) == 0 and state.get("seen_plant"):
             break
         if role != "plant" and node.count_publishers(topic("angle")) > 0:
             state["seen_plant"] = True
     if role == "plant":
-        print(f"steps_per_s {steps / (time.perf_counter() - start):.1f}", flush=True)
+        print(f"steps_per_s {steps / (time.perf_counter() - start):.1f} stalls {state['stalls']}", flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

@@ -49,11 +49,22 @@ def baseline(steps: int, priority: int = 0) -> float:
     try:
         out = subprocess.run([sys.executable, script, "plant", str(steps), ns, str(priority)], capture_output=True,
                              text=True, env=dict(os.environ), timeout=900).stdout
+    except subprocess.TimeoutExpired:
+        out = ""
     finally:
-        for p in others:
-            p.terminate()
-            p.wait(timeout=20)
-    return float(out.split("steps_per_s")[1].split()[0])
+        stop_all(others)
+    return float(out.split("steps_per_s")[1].split()[0]) if "steps_per_s" in out else float("nan")
+
+
+def stop_all(procs) -> None:
+    """SIGTERM, then SIGKILL: a process spinning under SCHED_FIFO may not get to its handler."""
+    for p in procs:
+        p.terminate()
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
 
 
 def mixed(steps: int, scenario: Path, tmp: Path, real: set[str]) -> float:
@@ -80,13 +91,7 @@ def mixed(steps: int, scenario: Path, tmp: Path, real: set[str]) -> float:
     try:
         out, err = plant.communicate(timeout=900)
     finally:
-        for p in others:
-            p.terminate()
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_all(others)
     if "plant" in real:
         found = re.search(r"\(([0-9.]+) samples/s\)", err)
         return float(found.group(1)) if found else float("nan")
