@@ -124,3 +124,13 @@ def test_offline_sim_writes_the_same_bag_as_the_graph(rotor_run, tmp_path):
             for f in ("position", "flux_density", "current", "voltage", "state", "state_names"):
                 if hasattr(a[t][k], f):
                     assert list(getattr(a[t][k], f)) == list(getattr(b[t][k], f)), (t, k, f)
+
+
+def test_params_of_a_bearing_scenario_start_no_estimator(tmp_path):
+    import yaml
+    out = tmp_path / "rotor.params.yaml"
+    proc = amb_hil("params", "config/scenarios/rotor_5axis.yaml", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    doc = yaml.safe_load(out.read_text())
+    assert set(doc) == {"/**", "/plant_sim", "/controller", "/recorder"}
+    assert doc["/**"]["ros__parameters"]["scenario"].endswith("config/scenarios/rotor_5axis.yaml")

@@ -81,10 +81,11 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
     doc = {
         "/**": {"ros__parameters": {"scenario": str(scenario_file.resolve()), "topic_namespace": DEFAULT_NAMESPACE}},
         "/plant_sim": {"ros__parameters": plant},
-        "/estimator": {"ros__parameters": estimator_params},
         "/controller": {"ros__parameters": {"estimate_timeout": 0.0, **controller}},
         "/recorder": {"ros__parameters": {"out": str(bag.resolve())}},
     }
+    if estimator:   # a bearing scenario's graph has no estimator node
+        doc["/estimator"] = {"ros__parameters": estimator_params}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
