@@ -69,11 +69,11 @@ def report(args, scenario: BearingScenario, controllers: list[str] | None, title
                           "failures": {f"{r.key}/{r.controller}": r.failure for _, r in runs if r.failure}}, indent=2))
     else:
         print_metrics(scenario, metrics, title)
-    plot_to = getattr(args, "plot", None) or getattr(args, "plot_dir", None)
-    if plot_to:
+    plot, plot_dir = getattr(args, "plot", None), getattr(args, "plot_dir", None)   # sim has --plot, compare --plot-dir
+    if plot or plot_dir:
         from .bearing_plots import plot_comparison, plot_runs
-        written = plot_comparison(scenario, [r for _, r in runs], Path(args.plot_dir)) if getattr(args, "plot_dir", None) \
-            else [plot_runs(scenario, [r for _, r in runs], Path(args.plot))]
+        axis_runs = [r for _, r in runs]
+        written = plot_comparison(scenario, axis_runs, Path(plot_dir)) if plot_dir else [plot_runs(scenario, axis_runs, Path(plot))]
         if not args.json:
             print("\nplots written: " + ", ".join(str(p) for p in written))
     return 0

@@ -625,18 +625,27 @@ def state_space_design(model: AxisDesignModel, sample_time: float, feedback: Sta
     return StateSpaceDesign(feedback, reduced_observer_design(model, poles, sample_time))
 
 
-def funnel_design(model: AxisDesignModel, sample_time: float, **funnel_options) -> StateSpaceDesign:
-    return state_space_design(model, sample_time,
-                              pole_placement_design(model, funnel_poles(**funnel_options), sample_time))
+def placed_design(model: AxisDesignModel, sample_time: float, poles, observer_real_part_factor: float = 3.0
+                  ) -> StateSpaceDesign:
+    """Pole assignment of `poles` (§IV-C) with its reduced observer."""
+    return state_space_design(model, sample_time, pole_placement_design(model, poles, sample_time),
+                              observer_real_part_factor)
 
 
-def butterworth_design(model: AxisDesignModel, sample_time: float, radius: float = 350.0) -> StateSpaceDesign:
-    return state_space_design(model, sample_time,
-                              pole_placement_design(model, adjusted_butterworth_poles(radius), sample_time))
+def funnel_design(model: AxisDesignModel, sample_time: float, observer_real_part_factor: float = 3.0,
+                  **funnel_options) -> StateSpaceDesign:
+    return placed_design(model, sample_time, funnel_poles(**funnel_options), observer_real_part_factor)
 
 
-def optimal_design(model: AxisDesignModel, sample_time: float, **lqr_options) -> StateSpaceDesign:
-    return state_space_design(model, sample_time, lqr_design(model, sample_time, **lqr_options))
+def butterworth_design(model: AxisDesignModel, sample_time: float, radius: float = 350.0,
+                       observer_real_part_factor: float = 3.0) -> StateSpaceDesign:
+    return placed_design(model, sample_time, adjusted_butterworth_poles(radius), observer_real_part_factor)
+
+
+def optimal_design(model: AxisDesignModel, sample_time: float, observer_real_part_factor: float = 3.0,
+                   **lqr_options) -> StateSpaceDesign:
+    return state_space_design(model, sample_time, lqr_design(model, sample_time, **lqr_options),
+                              observer_real_part_factor)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -94,17 +94,15 @@ def design_axis_controller(setup: ControllerSetup, model: AxisDesignModel, sampl
                                                   a=o.get("a", 3.0), **outer)
         factor = o["observer_real_part_factor"]
         placement = o["placement"]
+        if placement == "funnel":
+            return cd.funnel_design(model, sample_time, factor, damping=o["damping"],
+                                    dominant_real_part=o["dominant_real_part"], outer_factor=o["outer_factor"])
+        if placement == "butterworth":
+            return cd.butterworth_design(model, sample_time, o["radius"], factor)
         if placement == "lqr":
-            feedback = cd.lqr_design(model, sample_time, state_weights=o["state_weights"], input_weight=o["input_weight"])
-        else:
-            if placement == "funnel":
-                poles = cd.funnel_poles(o["damping"], o["dominant_real_part"], o["outer_factor"])
-            elif placement == "butterworth":
-                poles = cd.adjusted_butterworth_poles(o["radius"])
-            else:
-                poles = o["poles"]
-            feedback = cd.pole_placement_design(model, poles, sample_time)
-        return cd.state_space_design(model, sample_time, feedback, factor)
+            return cd.optimal_design(model, sample_time, factor, state_weights=o["state_weights"],
+                                     input_weight=o["input_weight"])
+        return cd.placed_design(model, sample_time, o["poles"], factor)
     except cd.DesignError as exc:
         raise ConfigError(setup.source, setup.key, f"{exc} (axis {model.name})") from None
 
