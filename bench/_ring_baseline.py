@@ -6,7 +6,9 @@ PRIORITY (SCHED_FIFO; 0 or absent: ordinary), as `realtime_priority` sets it for
 
     python bench/_ring_baseline.py ROLE STEPS NAMESPACE [PRIORITY]
     ROLE: plant | estimator | controller | sink
-The plant role prints "steps_per_s <value> stalls <count>" when done. Like the real plant it
+The plant role prints "steps_per_s <value> stalls <count>" when done; the plant, estimator and
+controller roles print "turnaround_p50_us <value>", measured as the real nodes measure theirs
+(amb_ros.graph_node: input callback to the return of the answering publish). Like the real plant it
 publishes sample k again when its command has not come within STALL_S (a ring under SCHED_FIFO
 on two cores was seen to lose a message and hang), and the estimator answers a repeated sample
 again, so a lost message costs the baseline what it costs the real graph.
@@ -14,6 +16,7 @@ again, so a lost message costs the baseline what it costs the real graph.
 from __future__ import annotations
 
 import signal
+import statistics
 import sys
 import time
 
@@ -42,6 +45,7 @@ def main() -> int:
     node = rclpy.create_node(f"baseline_{role}")
     topic = lambda name: full_name(ns, name)  # noqa: E731
     state = {"done": False, "k": 0, "sent": 0.0, "stalls": 0}
+    turnarounds: list[float] = []
     if role == "plant":
         pubs = {n: node.create_publisher(getattr(amb_msg, t), topic(n), GRAPH_QOS) for n, t in SENSOR_TOPICS.items()}
         clock = node.create_publisher(Clock, "/clock", GRAPH_QOS)
@@ -56,6 +60,7 @@ def main() -> int:
             state["sent"] = time.monotonic()
 
         def on_command(msg):
+            start = time.perf_counter()
             if msg.step != state["k"]:
                 return
             if state["k"] == steps:
@@ -63,12 +68,13 @@ def main() -> int:
                 return
             state["k"] += 1
             publish(state["k"])
+            turnarounds.append(time.perf_counter() - start)
 
         node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"), on_command, GRAPH_QOS)
         while pubs["angle"].get_subscription_count() < 2 or node.count_publishers(topic("voltage_command")) < 1:
             rclpy.spin_once(node, timeout_sec=0.05)
         time.sleep(0.5)
-        start = time.perf_counter()
+        run_start = time.perf_counter()
         publish(0)
     elif role == "estimator":
         pub = node.create_publisher(amb_msg.StateEstimate, topic("state_estimate"), GRAPH_QOS)
@@ -80,6 +86,7 @@ def main() -> int:
 
         def make(kind):
             def cb(msg):
+                start = time.perf_counter()
                 if kind == "angle" and msg.step < state["k"]:
                     estimate(msg.step)     # a repeated sample: answer it again
                     return
@@ -87,6 +94,7 @@ def main() -> int:
                 k = state["k"]
                 while k in seen["angle"] and k in seen["current"] and (k == 0 or k - 1 in seen["command"]):
                     estimate(k)
+                    turnarounds.append(time.perf_counter() - start)
                     k += 1
                 state["k"] = k
             return cb
@@ -95,9 +103,12 @@ def main() -> int:
         node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"), make("command"), GRAPH_QOS)
     elif role == "controller":
         pub = node.create_publisher(amb_msg.VoltageCommand, topic("voltage_command"), GRAPH_QOS)
-        node.create_subscription(amb_msg.StateEstimate, topic("state_estimate"),
-                                 lambda m: pub.publish(fill(amb_msg.VoltageCommand(voltage=[4.0, 4.0]), m.step, DT)),
-                                 GRAPH_QOS)
+
+        def command(m):
+            start = time.perf_counter()
+            pub.publish(fill(amb_msg.VoltageCommand(voltage=[4.0, 4.0]), m.step, DT))
+            turnarounds.append(time.perf_counter() - start)
+        node.create_subscription(amb_msg.StateEstimate, topic("state_estimate"), command, GRAPH_QOS)
     elif role == "sink":
         import importlib
         for name, type_name in graph_topics(ns).items():
@@ -125,7 +136,9 @@ def main() -> int:
         if role != "plant" and node.count_publishers(topic("angle")) > 0:
             state["seen_plant"] = True
     if role == "plant":
-        print(f"steps_per_s {steps / (time.perf_counter() - start):.1f} stalls {state['stalls']}", flush=True)
+        print(f"steps_per_s {steps / (time.perf_counter() - run_start):.1f} stalls {state['stalls']}", flush=True)
+    if turnarounds:
+        print(f"turnaround_p50_us {statistics.median(turnarounds) * 1e6:.1f}", flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

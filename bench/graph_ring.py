@@ -7,7 +7,9 @@ processes at RT_PRIORITY, baseline and real alike), baseline and real alternatin
    controller roles and a raw subscriber on every topic, at the recorder's niceness) passing
    the same topics with the same message sizes and QoS around the lockstep ring;
 2. real: `amb-hil run` of beam_voltage (ekf_saturation): plant_sim, estimator, controller and
-   the recorder; steps/s as plant_sim reports it; messages lost, counted in the bag;
+   the recorder; steps/s as plant_sim reports it; messages lost, counted in the bag; each
+   node's turnaround (input in to answer out), bare and real, and what of the sample period is
+   left for DDS delivery and wake-ups;
 3. free-running at 1 kHz: ordinary, SCHED_FIFO, SCHED_FIFO with a polled tick (`--tick-spin`):
    share of commands on time, period error, latency;
 4. where the time goes (ordinary scheduling): real and bare processes swapped role by role
@@ -41,19 +43,31 @@ SCENARIO = ROOT / "config" / "scenarios" / "beam_voltage.yaml"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
-def baseline(steps: int, priority: int = 0) -> float:
+ROLES = {"plant": "plant_sim", "estimator": "estimator", "controller": "controller"}   # role: real node
+
+
+def printed(out: str, key: str) -> float:
+    """The number after `key` in a bare process's output (nan if it did not get there)."""
+    return float(out.split(key)[1].split()[0]) if key in out else float("nan")
+
+
+def baseline(steps: int, priority: int = 0) -> tuple[float, dict[str, float]]:
+    """The bare ring's samples/s and each bare role's median turnaround [us]."""
     ns = f"/bench_{os.getpid()}"
     script = str(ROOT / "bench" / "_ring_baseline.py")
-    others = [subprocess.Popen([sys.executable, script, role, str(steps), ns, str(priority)], env=dict(os.environ))
-              for role in ("sink", "controller", "estimator")]
+    others = {role: subprocess.Popen([sys.executable, script, role, str(steps), ns, str(priority)], env=dict(os.environ),
+                                     stdout=subprocess.PIPE, text=True)
+              for role in ("sink", "controller", "estimator")}
     try:
         out = subprocess.run([sys.executable, script, "plant", str(steps), ns, str(priority)], capture_output=True,
                              text=True, env=dict(os.environ), timeout=900).stdout
     except subprocess.TimeoutExpired:
         out = ""
     finally:
-        stop_all(others)
-    return float(out.split("steps_per_s")[1].split()[0]) if "steps_per_s" in out else float("nan")
+        stop_all(others.values())
+    outs = {role: p.stdout.read() for role, p in others.items()}
+    outs["plant"] = out
+    return printed(out, "steps_per_s"), {role: printed(outs[role], "turnaround_p50_us") for role in ROLES}
 
 
 def stop_all(procs) -> None:
@@ -95,7 +109,7 @@ def mixed(steps: int, scenario: Path, tmp: Path, real: set[str]) -> float:
     if "plant" in real:
         found = re.search(r"\(([0-9.]+) samples/s\)", err)
         return float(found.group(1)) if found else float("nan")
-    return float(out.split("steps_per_s")[1].split()[0])
+    return printed(out, "steps_per_s")
 
 
 def scenario_with(tmp: Path, steps: int) -> Path:
@@ -121,18 +135,24 @@ def lost_samples(bag: Path, steps: int) -> int:
 
 
 def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
-    """Baseline and real alternating REPEATS times at one scheduling."""
+    """Baseline and real alternating REPEATS times at one scheduling; turnarounds of every run
+    (the real nodes report theirs on /diagnostics)."""
     bases, reals, lost, failures = [], [], 0, []
+    turnarounds = {"baseline": {r: [] for r in ROLES}, "real": {r: [] for r in ROLES}}
     for i in range(REPEATS):
-        bases.append(baseline(steps, priority))
+        rate, bare_turnarounds = baseline(steps, priority)
+        bases.append(rate)
         bag = tmp / f"lockstep{i}.mcap"
         failure, _ = run_graph(scenario, "ekf_saturation", bag, timeout_s=900, realtime_priority=priority)
         failures += [failure] if failure else []
         diagnostics = plant_diagnostics(bag)
         reals.append(float(diagnostics.get("samples_per_s", "nan")))
         lost += lost_samples(bag, steps)
+        for role, node in ROLES.items():
+            turnarounds["baseline"][role].append(bare_turnarounds[role])
+            turnarounds["real"][role].append(float(last_diagnostics(bag, node).get("turnaround_p50_us", "nan")))
     return {"bases": bases, "reals": reals, "lost": lost, "failure": "; ".join(failures),
-            "scheduling": diagnostics.get("scheduling", "?")}
+            "scheduling": diagnostics.get("scheduling", "?"), "turnarounds": turnarounds}
 
 
 def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin: float) -> tuple[str, dict]:
@@ -173,6 +193,13 @@ def main() -> int:
               f"   {r['failure'] or 'ok'}")
         print(f"  real / baseline                      {real / base:8.2f}")
         print(f"  samples lost in the bags (7 topics)  {r['lost']:8d}")
+        print("  turnaround p50 [us] (input callback to answer published; median of the runs), "
+              "and the rest of the sample period (DDS delivery, wake-ups):")
+        for side, rate in (("baseline", base), ("real", real)):
+            medians = {role: statistics.median(v) for role, v in r["turnarounds"][side].items()}
+            period = 1e6 / rate
+            parts = "  ".join(f"{role} {v:6.0f}" for role, v in medians.items())
+            print(f"    {side:8s} {parts}   period {period:6.0f}   rest {period - sum(medians.values()):6.0f}")
     for label, failure, free in frees:
         print(f"free-running at 1 kHz, {label} (nodes report: {free.get('scheduling', '?')}), {steps} samples: "
               f"{failure or 'ok'}")

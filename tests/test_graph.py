@@ -101,6 +101,16 @@ def test_every_published_sample_is_in_the_bag(voltage_run):
     assert counts["/clock"] >= steps + 1
 
 
+def test_every_node_reports_its_turnaround_at_the_end_of_the_run(voltage_run):
+    """Each node's last diagnostics (sent as it ends, so in the bag) carry the turnaround of its samples."""
+    _, bag = voltage_run
+    for node in ("plant_sim", "estimator", "controller"):
+        last = last_diagnostics(bag, node)
+        p50, p99, peak = (float(last[f"turnaround_{q}_us"]) for q in ("p50", "p99", "max"))
+        assert 0.0 < p50 <= p99 <= peak, node
+    assert int(last_diagnostics(bag, "estimator")["estimates"]) == load_beam_scenario(voltage_run[0]).steps + 1
+
+
 def test_same_seed_gives_identical_message_values(voltage_run, tmp_path):
     scenario_file, first = voltage_run
     second = tmp_path / "again.mcap"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from amb_core.design import steady_state_for_output, zoh
-from amb_core.timing import LoopTiming
+from amb_core.timing import DurationWindow, LoopTiming
 
 
 def test_zoh_equals_python_control_c2d():
@@ -48,3 +48,15 @@ def test_loop_timing_counts_and_percentiles():
     assert s["period_error_p50_us"] == pytest.approx(0.0, abs=1e-9)
     assert s["latency_p50_us"] == pytest.approx(150.0)
     assert s["latency_p99_us"] == pytest.approx(199.0)
+
+
+def test_duration_window_keeps_the_last_samples_and_counts_all():
+    w = DurationWindow(window=100)
+    assert np.isnan(w.summary("turnaround")["turnaround_p50_us"])
+    for us in range(1, 151):             # 1 .. 150 us; the window keeps 51 .. 150
+        w.add(us * 1e-6)
+    s = w.summary("turnaround")
+    assert w.count == 150
+    assert s["turnaround_p50_us"] == pytest.approx(100.5)          # midpoint of 51 .. 150
+    assert s["turnaround_p99_us"] == pytest.approx(51 + 0.99 * 99)   # linear interpolation between order statistics
+    assert s["turnaround_max_us"] == pytest.approx(150.0)

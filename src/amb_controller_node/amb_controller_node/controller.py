@@ -130,7 +130,6 @@ class ControllerNode(GraphNode):
         self.pub = self.create_publisher(self.command.msg_class, self.topic(self.command.topic), GRAPH_QOS)
         self.loop = (AxisFeedbackLoop if self.profile.kind == "bearing" else StateFeedbackLoop)(self)
         self.estimate_timeout = float(self.declare_parameter("estimate_timeout", 0.0).value)
-        self.last_input = time.monotonic()
         if self.estimate_timeout > 0:
             self.create_timer(self.estimate_timeout, self.check_stale)
 
@@ -138,7 +137,7 @@ class ControllerNode(GraphNode):
         """Whether an input of sample k is new. Otherwise, when `complete` (the input that stands
         for the whole sample): a sample already answered gets its answer again, one from the past
         that was never answered is rejected."""
-        self.last_input = time.monotonic()
+        self.input_came()
         if k >= self.next_step:
             return True
         kind = self.loop.INPUT_KIND
@@ -152,11 +151,12 @@ class ControllerNode(GraphNode):
 
     def answer(self, k: int, msg) -> None:
         self.pub.publish(msg)
+        self.answer_sent()
         self.remember_answer(k, msg)
         self.next_step = k + 1
 
     def check_stale(self) -> None:
-        if self.next_step == 0 or time.monotonic() - self.last_input < self.estimate_timeout:
+        if self.next_step == 0 or time.perf_counter() - self.input_time < self.estimate_timeout:
             return
         self.counts["safe commands (stale input)"] += 1
         self.pub.publish(self.loop.message(self.next_step, self.safe_command))

@@ -61,6 +61,7 @@ class EstimatorNode(GraphNode):
         return {"estimator": self.estimator_name, "next_step": str(self.next_step)}
 
     def accept(self, store: dict, msg, values, what: str, is_sensor: bool) -> None:
+        self.input_came()
         k = msg.step
         if is_sensor and k < self.next_step:
             if not self.answer_again(k, self.pub, "duplicate samples"):
@@ -118,6 +119,7 @@ class EstimatorNode(GraphNode):
             est = self.estimator.correct(y)
             msg = estimate_message(k, self.sample_time, self.estimator_name, self.profile.design.model.state_names, est)
             self.pub.publish(msg)
+            self.answer_sent()
             self.remember_answer(k, msg)
             self.counts["estimates"] += 1
             self.next_step, self.predicted = k + 1, False

@@ -130,6 +130,7 @@ class PlantSimNode(GraphNode):
         self.last_publish = time.monotonic()
 
     def on_command(self, msg) -> None:
+        self.input_came()
         if not self.started or self.exit_code is not None:
             return
         try:
@@ -155,6 +156,7 @@ class PlantSimNode(GraphNode):
             self.counts["holds for the recorder"] += 1
             return
         self.publish_sample(self.step + 1)
+        self.answer_sent()
         self.report_progress()
 
     def on_recorder_progress(self, msg) -> None:
@@ -238,6 +240,7 @@ class PlantSimNode(GraphNode):
         deadline = last_tick + period
         while self.exit_code is None:
             wait_until(deadline, self.tick_spin)
+            tick_start = time.perf_counter()
             now = time.monotonic()
             deadline += period
             with self.lock:
@@ -252,6 +255,7 @@ class PlantSimNode(GraphNode):
                 self.publish_times[self.step + 1] = time.monotonic()
                 self.publish_times.pop(self.step - 1000, None)
             self.publish_sample(self.step + 1)
+            self.answer_sent(tick_start)
             self.report_progress()
 
     def close(self) -> None:

@@ -1,6 +1,12 @@
 """Base of the AMB HIL graph nodes: the scenario (through its profile, amb_ros.profiles), topic
-names, the amplifier command of the scenario, answers to re-published samples, counters on
-/diagnostics, scheduling, shutdown.
+names, the amplifier command of the scenario, answers to re-published samples, counters and the
+node's turnaround on /diagnostics, scheduling, shutdown.
+
+Turnaround: wall time from the callback that completes a sample's input (the plant: the command
+of k, or the free-running tick; the estimator: the last sensor message of k; the controller: the
+estimate, or the last sensor message of k) to the return of the publish that answers it (the
+plant: every message of the next sample). It is this node's share of the loop's period or
+latency; on /diagnostics as turnaround_p50_us, _p99_us, _max_us over the last samples.
 
 Parameters of every graph node: scenario (YAML path), topic_namespace (/amb),
 realtime_priority (SCHED_FIFO priority of every thread of the process, 0 = ordinary)."""
@@ -14,6 +20,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 
 from amb_core.config import ConfigError
+from amb_core.timing import DurationWindow
 
 from .messages import checked_values
 from .profiles import load_profile
@@ -50,11 +57,22 @@ class GraphNode(Node):
         self.command = self.profile.command
         self.safe_command = list(self.profile.safe_command)
         self._answers: dict[int, object] = {}
+        self.turnaround = DurationWindow()
+        self.input_time = 0.0           # time.perf_counter() at the last input callback
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
 
     def topic(self, relative: str) -> str:
         return full_name(self.namespace, relative)
+
+    def input_came(self) -> None:
+        """Called first in every input callback: the start of a turnaround."""
+        self.input_time = time.perf_counter()
+
+    def answer_sent(self, start: float | None = None) -> None:
+        """Called after the publish that answers the input of the last input_came() (or, for a
+        loop of its own, the input that came at time.perf_counter() = start)."""
+        self.turnaround.add(time.perf_counter() - (self.input_time if start is None else start))
 
     def reject(self, what: str, reason: str) -> None:
         self.counts[f"rejected {what}"] += 1
@@ -88,6 +106,8 @@ class GraphNode(Node):
         status.message = f"{problems} messages rejected, last: {self.last_problem}" if problems else "ok"
         values = {k: str(v) for k, v in sorted(self.counts.items())}
         values["scheduling"] = self.scheduling
+        if self.turnaround.count:
+            values.update({k: f"{v:.6g}" for k, v in self.turnaround.summary("turnaround").items()})
         values.update(self.diagnostic_values())
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
@@ -95,7 +115,6 @@ class GraphNode(Node):
         self._diag_pub.publish(msg)
 
     def finish(self, code: int = 0) -> None:
-        self.publish_diagnostics()
         self.exit_code = code
 
     def set_scheduling(self) -> None:
@@ -117,7 +136,9 @@ class GraphNode(Node):
         subscriber has acknowledged what this node published. The history of a topic lives in
         its publisher, so a recorder that lags (it runs at a lower priority) would lose the end
         of the run if the process went away first. A subscriber that died never acknowledges:
-        give up after ACK_TIMEOUT_S in all."""
+        give up after ACK_TIMEOUT_S in all. The node's last diagnostics (final counts and
+        turnaround) go out first, so they are in a recording too."""
+        self.publish_diagnostics()
         deadline = time.monotonic() + ACK_TIMEOUT_S
         for pub in self.publishers:
             left = deadline - time.monotonic()
