@@ -49,8 +49,9 @@ class StateFeedbackLoop:
         self.states = profile.design.model.A.shape[0]
         node.create_subscription(amb_msg.StateEstimate, node.topic("state_estimate"), self.on_estimate, GRAPH_QOS)
 
-    def message(self, k: int, u):
-        return command_message(self.node.scenario.amplifier, k, self.node.sample_time, u)[1]
+    def message(self, k: int, u, answer: bool = True):
+        return command_message(self.node.scenario.amplifier, k, self.node.sample_time, u,
+                               *self.node.answer_store(k, answer))[1]
 
     def reference(self) -> float:
         return self.controller.reference
@@ -88,8 +89,8 @@ class AxisFeedbackLoop:
         for name in self.INPUTS:
             node.create_subscription(types[name], node.topic(name), self._on(name), GRAPH_QOS)
 
-    def message(self, k: int, u):
-        return bearing_messages.command_message(k, self.node.sample_time, u)
+    def message(self, k: int, u, answer: bool = True):
+        return bearing_messages.command_message(k, self.node.sample_time, u, *self.node.answer_store(k, answer))
 
     def reference(self) -> float:
         return self.last_reference
@@ -159,7 +160,7 @@ class ControllerNode(GraphNode):
         if self.next_step == 0 or time.perf_counter() - self.input_time < self.estimate_timeout:
             return
         self.counts["safe commands (stale input)"] += 1
-        self.pub.publish(self.loop.message(self.next_step, self.safe_command))
+        self.pub.publish(self.loop.message(self.next_step, self.safe_command, answer=False))
 
     def diagnostic_values(self) -> dict[str, str]:
         return {"next_step": str(self.next_step), "reference": f"{self.loop.reference():.6g}"}

@@ -44,6 +44,7 @@ class EstimatorNode(GraphNode):
         self.free_running = self.declare_parameter("mode", "lockstep").value == "free_running"
         self.last_command = self.safe_command
         self.outputs = self.profile.design.model.C.shape[0]
+        self.state_names = list(self.profile.design.model.state_names)
         self.estimator = None
         self.next_step = 0              # sample to correct next
         self.predicted = False          # the filter already holds the prediction to next_step
@@ -117,7 +118,7 @@ class EstimatorNode(GraphNode):
             if self.estimator is None:
                 self.estimator = BeamEstimator(self.estimator_name, self.profile.design, self.scenario.amplifier, y)
             est = self.estimator.correct(y)
-            msg = estimate_message(k, self.sample_time, self.estimator_name, self.profile.design.model.state_names, est)
+            msg = estimate_message(k, self.sample_time, self.estimator_name, self.state_names, est, *self.answer_store(k))
             self.pub.publish(msg)
             self.answer_sent()
             self.remember_answer(k, msg)

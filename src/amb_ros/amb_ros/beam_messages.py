@@ -7,37 +7,54 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from rosgraph_msgs.msg import Clock
 
 from amb_core.amplifier import AmplifierMode
 from amb_core.beam.plant import TRUE_STATE_NAMES
 from amb_core.beam.sensors import BeamReading
 from amb_interfaces import msg as amb_msg
 
-from .messages import fill, stamp
+from .messages import clock_message, fill, message
 from .topics import CLOCK_TOPIC, command_topic
 
+TRUE_STATE_NAMES_LIST = list(TRUE_STATE_NAMES)
 
-def sensor_messages(k: int, dt: float, truth, reading: BeamReading, clock: bool = True):
+
+def sensor_messages(k: int, dt: float, truth, reading: BeamReading, clock: bool = True, store: dict | None = None):
     """(topic, message) of sample k in publication order, each built only when asked for, so a
     publisher can send the first ones before the others exist. What the estimator waits for
     (currents, angle) goes first: the ring's critical path carries two messages, not six; then
     the applied voltages, flux densities, ground truth (plant state and true coil currents),
-    clock."""
-    yield "current", fill(amb_msg.CoilCurrent(current=array("d", reading.currents)), k, dt)
-    yield "angle", fill(amb_msg.Angle(angle=array("d", (reading.theta,))), k, dt)
-    yield "voltage", fill(amb_msg.CoilVoltage(voltage=array("d", reading.voltages)), k, dt)
-    yield "flux_density", fill(amb_msg.FluxDensity(flux_density=array("d", reading.flux_densities)), k, dt)
-    yield "sim/true_state", fill(amb_msg.TrueState(state_names=list(TRUE_STATE_NAMES), state=array("d", truth)), k, dt)
+    clock. With `store` (a dict the caller keeps) the same message objects are filled each sample
+    (amb_ros.messages.message)."""
+    msg = fill(message(store, "current", amb_msg.CoilCurrent), k, dt)
+    msg.current = array("d", reading.currents)
+    yield "current", msg
+    msg = fill(message(store, "angle", amb_msg.Angle), k, dt)
+    msg.angle = array("d", (reading.theta,))
+    yield "angle", msg
+    msg = fill(message(store, "voltage", amb_msg.CoilVoltage), k, dt)
+    msg.voltage = array("d", reading.voltages)
+    yield "voltage", msg
+    msg = fill(message(store, "flux_density", amb_msg.FluxDensity), k, dt)
+    msg.flux_density = array("d", reading.flux_densities)
+    yield "flux_density", msg
+    msg = fill(message(store, "sim/true_state", amb_msg.TrueState), k, dt)
+    msg.state_names, msg.state = TRUE_STATE_NAMES_LIST, array("d", truth)
+    yield "sim/true_state", msg
     if clock:
-        yield CLOCK_TOPIC, Clock(clock=stamp(k, dt))
+        yield CLOCK_TOPIC, clock_message(k, dt, store)
 
 
-def estimate_message(k: int, dt: float, estimator: str, state_names, est) -> amb_msg.StateEstimate:
-    return fill(amb_msg.StateEstimate(
-        estimator=estimator, state_names=list(state_names), state=[float(v) for v in est.state],
-        covariance=[] if est.covariance is None else np.asarray(est.covariance).ravel().tolist(),
-        innovation=np.asarray(est.innovation, dtype=float).tolist(), nis=float(est.nis)), k, dt)
+def estimate_message(k: int, dt: float, estimator: str, state_names, est, store: dict | None = None,
+                     key=None) -> amb_msg.StateEstimate:
+    """The estimate of sample k; with `store`, the object kept under `key` is filled."""
+    msg = fill(message(store, key, amb_msg.StateEstimate), k, dt)
+    msg.estimator, msg.state_names, msg.nis = estimator, state_names, float(est.nis)
+    # float64 bytes straight into the arrays (the estimate's arrays are float64 already)
+    msg.state = array("d", np.asarray(est.state, dtype=float).tobytes())
+    msg.covariance = array("d", b"" if est.covariance is None else np.asarray(est.covariance, dtype=float).tobytes())
+    msg.innovation = array("d", np.asarray(est.innovation, dtype=float).tobytes())
+    return msg
 
 
 @dataclass(frozen=True)
@@ -58,6 +75,9 @@ def command_field(amplifier: AmplifierMode) -> str:
     return command_spec(amplifier).field
 
 
-def command_message(amplifier: AmplifierMode, k: int, dt: float, u) -> tuple[str, object]:
+def command_message(amplifier: AmplifierMode, k: int, dt: float, u, store: dict | None = None,
+                    key=None) -> tuple[str, object]:
     spec = command_spec(amplifier)
-    return spec.topic, fill(spec.msg_class(**{spec.field: [float(v) for v in u]}), k, dt)
+    msg = fill(message(store, key, spec.msg_class), k, dt)
+    setattr(msg, spec.field, array("d", (float(v) for v in u)))
+    return spec.topic, msg

@@ -5,31 +5,37 @@ from __future__ import annotations
 
 from array import array
 
-from rosgraph_msgs.msg import Clock
-
 from amb_core.hybrid.plant import AxisSample
 from amb_interfaces import msg as amb_msg
 
-from .messages import fill, stamp
+from .messages import clock_message, fill, message
 from .topics import CLOCK_TOPIC
 
 FRAME_ID = "rotor"
+# the per-axis sensor topics in publication order, each named as its message's array field (and AxisSample's)
+SENSOR_MESSAGES = (("position", amb_msg.Position), ("flux_density", amb_msg.FluxDensity),
+                   ("current", amb_msg.CoilCurrent), ("voltage", amb_msg.CoilVoltage))
 
 
-def sensor_messages(k: int, dt: float, state_names, truth, readings: list[AxisSample], clock: bool = True):
+def sensor_messages(k: int, dt: float, state_names, truth, readings: list[AxisSample], clock: bool = True,
+                    store: dict | None = None):
     """(topic, message) of sample k in publication order, each built only when asked for: what
     the controller waits for (position, flux density, current) first, then the applied voltages,
-    the ground truth and the clock."""
-    yield "position", fill(amb_msg.Position(position=array("d", (r.position for r in readings))), k, dt, FRAME_ID)
-    yield "flux_density", fill(amb_msg.FluxDensity(flux_density=array("d", (r.flux_density for r in readings))), k, dt,
-                               FRAME_ID)
-    yield "current", fill(amb_msg.CoilCurrent(current=array("d", (r.current for r in readings))), k, dt, FRAME_ID)
-    yield "voltage", fill(amb_msg.CoilVoltage(voltage=array("d", (r.voltage for r in readings))), k, dt, FRAME_ID)
-    yield "sim/true_state", fill(amb_msg.TrueState(state_names=list(state_names), state=array("d", truth)), k, dt, FRAME_ID)
+    the ground truth and the clock. With `store` the same message objects are filled each sample
+    (amb_ros.messages.message)."""
+    for topic, msg_class in SENSOR_MESSAGES:
+        msg = fill(message(store, topic, msg_class), k, dt, FRAME_ID)
+        setattr(msg, topic, array("d", (getattr(r, topic) for r in readings)))
+        yield topic, msg
+    msg = fill(message(store, "sim/true_state", amb_msg.TrueState), k, dt, FRAME_ID)
+    msg.state_names, msg.state = state_names, array("d", truth)
+    yield "sim/true_state", msg
     if clock:
-        yield CLOCK_TOPIC, Clock(clock=stamp(k, dt))
+        yield CLOCK_TOPIC, clock_message(k, dt, store)
 
 
-def command_message(k: int, dt: float, u) -> amb_msg.VoltageCommand:
+def command_message(k: int, dt: float, u, store: dict | None = None, key=None) -> amb_msg.VoltageCommand:
     """The converter commands u* [V] of sample k, one per axis."""
-    return fill(amb_msg.VoltageCommand(voltage=[float(v) for v in u]), k, dt, FRAME_ID)
+    msg = fill(message(store, key, amb_msg.VoltageCommand), k, dt, FRAME_ID)
+    msg.voltage = array("d", (float(v) for v in u))
+    return msg

@@ -57,6 +57,7 @@ class GraphNode(Node):
         self.command = self.profile.command
         self.safe_command = list(self.profile.safe_command)
         self._answers: dict[int, object] = {}
+        self._answer_objects: dict = {}
         self.turnaround = DurationWindow()
         self.input_time = 0.0           # time.perf_counter() at the last input callback
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
@@ -81,6 +82,12 @@ class GraphNode(Node):
     def command_values(self, msg) -> list[float]:
         """The values of a command message (two coils, or one per axis), checked (raises Rejected)."""
         return checked_values(getattr(msg, self.command.field), self.profile.command_length, "command")
+
+    def answer_store(self, k: int, answer: bool = True) -> tuple[dict | None, int]:
+        """Where to fill the answer to sample k (store and key for amb_ros.messages.message): an
+        object per remembered sample, so a remembered answer stays as it was sent. A message
+        that is no answer to remember (answer=False) is built anew."""
+        return (self._answer_objects if answer else None), k % REPUBLISH_MEMORY
 
     def remember_answer(self, k: int, msg) -> None:
         """Keep what this node sent for sample k, for a plant that publishes k again."""

@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 
 from builtin_interfaces.msg import Time
+from rosgraph_msgs.msg import Clock
+
+from .topics import CLOCK_TOPIC
 
 
 FRAME_ID = "beam"   # header.frame_id of the beam graph's messages; other rigs name theirs
@@ -22,9 +25,27 @@ def stamp(step: int, sample_time: float) -> Time:
 
 
 def fill(msg, step: int, sample_time: float, frame_id: str = FRAME_ID):
-    msg.header.stamp = stamp(step, sample_time)
+    """Header (plant time of the sample, frame) and step of a graph message, set in place."""
+    t = msg.header.stamp
+    t.sec, t.nanosec = divmod(stamp_ns(step, sample_time), 1_000_000_000)
     msg.header.frame_id = frame_id
     msg.step = step
+    return msg
+
+
+def message(store: dict | None, key, msg_class):
+    """The message object to fill: the one kept in `store` under `key` (made at its first use),
+    or a new one without a store (one-off messages, the offline recording). A node fills kept
+    objects instead of building messages: rosidl's Python __init__, which makes the header and
+    the arrays anew, was 7.5 us of the 17.5 us of building an estimate message (in a tight
+    loop; several times more in the ring, bench/publish_cost.py). Reuse is safe because publish
+    has serialized a message when it returns; a kept answer that may be published again
+    (GraphNode.remember_answer) needs a key of its own per remembered sample."""
+    if store is None:
+        return msg_class()
+    msg = store.get(key)
+    if msg is None:
+        msg = store[key] = msg_class()
     return msg
 
 
@@ -40,3 +61,10 @@ def checked_values(values, length: int, what: str) -> list[float]:
     if not all(math.isfinite(v) for v in out):
         raise Rejected(f"{what}: non-finite value")
     return out
+
+
+def clock_message(k: int, dt: float, store: dict | None = None) -> Clock:
+    """/clock at the plant time of sample k."""
+    msg = message(store, CLOCK_TOPIC, Clock)
+    msg.clock.sec, msg.clock.nanosec = divmod(stamp_ns(k, dt), 1_000_000_000)
+    return msg

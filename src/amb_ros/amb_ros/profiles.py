@@ -51,13 +51,16 @@ class BeamSimulation:
         self.plant = BeamPlant(sc.rig, sc.amplifier, self.dt, sc.plant_substeps)
         self.plant.reset(sc.initial_angle)
         self.sensors = make_sensors(profile.design, sc)
+        self.store: dict = {}        # one message object per topic, filled anew each sample
 
     def step(self, u) -> None:
         self.plant.step(u)
 
     def messages(self, k: int, clock: bool):
+        """The messages of sample k; the objects of sample k-1, filled anew (publish the ones of
+        a sample before asking for the next)."""
         reading = self.sensors.read(self.plant.sample())
-        return beam_messages.sensor_messages(k, self.dt, self.plant.true_state(), reading, clock)
+        return beam_messages.sensor_messages(k, self.dt, self.plant.true_state(), reading, clock, self.store)
 
 
 class BearingProfile:
@@ -84,14 +87,16 @@ class BearingSimulation:
     def __init__(self, profile: BearingProfile):
         self.dt = profile.sample_time
         self.rotor = DecoupledRotor(profile.scenario)
-        self.state_names = self.rotor.state_names
+        self.state_names = list(self.rotor.state_names)
+        self.store: dict = {}
 
     def step(self, u) -> None:
         self.rotor.step(u)
 
     def messages(self, k: int, clock: bool):
+        """As BeamSimulation.messages."""
         return bearing_messages.sensor_messages(k, self.dt, self.state_names, self.rotor.true_state(),
-                                                self.rotor.readings(), clock)
+                                                self.rotor.readings(), clock, self.store)
 
 
 def profile_class(path) -> type[BeamProfile] | type[BearingProfile]:
