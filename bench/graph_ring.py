@@ -9,7 +9,8 @@ processes at RT_PRIORITY, baseline and real alike), baseline and real alternatin
 2. real: `amb-hil run` of beam_voltage (ekf_saturation): plant_sim, estimator, controller and
    the recorder; steps/s as plant_sim reports it; messages lost, counted in the bag; each
    node's turnaround (input in to answer out), bare and real, and what of the sample period is
-   left for DDS delivery and wake-ups;
+   left for DDS delivery and wake-ups; then one more real run with the stage trace
+   (amb_bringup.stage_report): every computation, publish and hop of the ring;
 3. free-running at 1 kHz: ordinary, SCHED_FIFO, SCHED_FIFO with a polled tick (`--tick-spin`):
    share of commands on time, period error, latency;
 4. where the time goes (ordinary scheduling): real and bare processes swapped role by role
@@ -33,7 +34,8 @@ import time
 import yaml
 
 from amb_bringup.bag_runs import last_diagnostics, read_by_step
-from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, run_graph, write_params
+from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, TRACE_SUFFIX, run_graph, write_params
+from amb_bringup.stage_report import format_stages, load_traces, stages
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 3
@@ -151,8 +153,14 @@ def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
         for role, node in ROLES.items():
             turnarounds["baseline"][role].append(bare_turnarounds[role])
             turnarounds["real"][role].append(float(last_diagnostics(bag, node).get("turnaround_p50_us", "nan")))
+    trace_dir = tmp / f"trace_{priority}"
+    failure, _ = run_graph(scenario, "ekf_saturation", tmp / "traced.mcap", timeout_s=900, realtime_priority=priority,
+                           trace_dir=trace_dir)
+    traced_rate = float(plant_diagnostics(tmp / "traced.mcap").get("samples_per_s", "nan"))
     return {"bases": bases, "reals": reals, "lost": lost, "failure": "; ".join(failures),
-            "scheduling": diagnostics.get("scheduling", "?"), "turnarounds": turnarounds}
+            "scheduling": diagnostics.get("scheduling", "?"), "turnarounds": turnarounds,
+            "stages": stages(load_traces(trace_dir, TRACE_SUFFIX), "plant_sim", "voltage_command"),
+            "traced": f"{traced_rate:.0f} samples/s {failure or 'ok'}"}
 
 
 def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin: float) -> tuple[str, dict]:
@@ -200,6 +208,8 @@ def main() -> int:
             period = 1e6 / rate
             parts = "  ".join(f"{role} {v:6.0f}" for role, v in medians.items())
             print(f"    {side:8s} {parts}   period {period:6.0f}   rest {period - sum(medians.values()):6.0f}")
+        print(f"  stages of one more real run with the nodes' stage trace ({r['traced']}):")
+        print(format_stages(r["stages"], indent="    "))
     for label, failure, free in frees:
         print(f"free-running at 1 kHz, {label} (nodes report: {free.get('scheduling', '?')}), {steps} samples: "
               f"{failure or 'ok'}")

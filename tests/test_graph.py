@@ -14,7 +14,8 @@ import rclpy
 from mcap.reader import make_reader
 
 from amb_bringup.bag_runs import bag_to_run, last_diagnostics, read_by_step
-from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, RECORDER, run_graph
+from amb_bringup.stage_report import SKIP_SHARE, load_traces, stages
+from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, RECORDER, TRACE_SUFFIX, run_graph
 from amb_core.beam.closed_loop import run_beam
 from amb_core.beam.design import design_beam
 from amb_core.beam.scenario import load_beam_scenario
@@ -55,7 +56,7 @@ def voltage_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("graph")
     scenario_file = short_scenario(tmp, "beam_voltage", duration=0.01, step_time=0.005)
     bag = tmp / "run.mcap"
-    failure, code = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120)
+    failure, code = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120, trace_dir=tmp / "trace")
     assert failure == "" and code == 0
     return scenario_file, bag
 
@@ -109,6 +110,30 @@ def test_every_node_reports_its_turnaround_at_the_end_of_the_run(voltage_run):
         p50, p99, peak = (float(last[f"turnaround_{q}_us"]) for q in ("p50", "p99", "max"))
         assert 0.0 < p50 <= p99 <= peak, node
     assert int(last_diagnostics(bag, "estimator")["estimates"]) == load_beam_scenario(voltage_run[0]).steps + 1
+
+
+def test_stage_trace_lines_up_the_nodes_of_every_sample(voltage_run):
+    """The traced lockstep run: each node's marks in its file, the report's rows for every
+    computation, publish and hop of the ring, over the samples of the run's middle."""
+    scenario_file, bag = voltage_run
+    traces = load_traces(bag.parent / "trace", TRACE_SUFFIX)
+    assert set(traces) == {"plant_sim", "estimator", "controller"}
+    rows = {r.label: r for r in stages(traces, "plant_sim", "voltage_command")}
+    steps = load_beam_scenario(scenario_file).steps
+    middle = steps + 1 - 2 * int(steps * SKIP_SHARE)     # samples 0..steps without the first and last share
+    expected = ["work     plant_sim: step", "work     estimator: predict", "work     estimator: correct",
+                "publish  plant_sim: angle", "publish  estimator: state_estimate", "publish  controller: voltage_command",
+                "hop      angle: plant_sim -> estimator", "hop      current: plant_sim -> estimator",
+                "hop      state_estimate: estimator -> controller", "hop      voltage_command: controller -> plant_sim",
+                "hop      voltage_command: controller -> estimator"]
+    for label in expected:
+        assert label in rows, label
+        assert rows[label].samples >= middle - 1 and rows[label].p50_us > 0.0, label
+    period = rows["sample period (plant_sim: voltage_command in, k -> k+1)"]
+    assert period.samples == middle
+    # causality: every period contains the plant's step and the hop that brings its command
+    for label in ("work     plant_sim: step", "hop      voltage_command: controller -> plant_sim"):
+        assert rows[label].p50_us < period.p50_us, label
 
 
 def test_same_seed_gives_identical_message_values(voltage_run, tmp_path):

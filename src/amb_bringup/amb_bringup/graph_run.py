@@ -59,21 +59,26 @@ STALE_ESTIMATE_PERIODS = 5
 # lockstep: the plant holds the ring while the recorder is this many samples behind (well inside
 # the topics' history of 1000, see amb_ros.qos)
 RECORDER_LAG = 400
+TRACE_SUFFIX = ".trace.json"
 
 
 def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, record: bool,
-                 rate_hz: float | None = None, realtime_priority: int = 0, tick_spin: float = 0.0) -> Path:
+                 rate_hz: float | None = None, realtime_priority: int = 0, tick_spin: float = 0.0,
+                 trace_dir: Path | None = None) -> Path:
     """A ROS 2 parameters file for every node of the run (also usable with `ros2 run ... --params-file`).
     rate_hz: free-running at that rate; None: lockstep. realtime_priority: SCHED_FIFO priority of
     the plant, estimator and controller (0: ordinary scheduling). tick_spin: free-running plant
-    polls the clock for this long before each tick."""
+    polls the clock for this long before each tick. trace_dir: the plant, estimator and
+    controller write their stage marks there (<node>.trace.json, amb_bringup.stage_report)."""
     mode = "lockstep" if rate_hz is None else "free_running"
     plant = {"wait_for_subscribers": 2 if record else 1, "mode": mode, "wait_for_recorder": record,
              "max_recorder_lag": RECORDER_LAG if record and rate_hz is None else 0}
     controller = {}
     estimator_params = {"estimator": estimator, "mode": mode}
-    for node in (plant, controller, estimator_params):
+    for name, node in (("plant_sim", plant), ("controller", controller), ("estimator", estimator_params)):
         node["realtime_priority"] = int(realtime_priority)
+        if trace_dir is not None:
+            node["trace_file"] = str((trace_dir / f"{name}{TRACE_SUFFIX}").resolve())
     if rate_hz is not None:
         plant["rate_hz"] = float(rate_hz)
         plant["tick_spin"] = float(tick_spin)
@@ -129,12 +134,13 @@ class Graph:
 
 
 def run_graph(scenario_file: Path, estimator: str | None, bag: Path, timeout_s: float | None = None,
-              rate_hz: float | None = None, realtime_priority: int = 0, tick_spin: float = 0.0) -> tuple[str, int]:
+              rate_hz: float | None = None, realtime_priority: int = 0, tick_spin: float = 0.0,
+              trace_dir: Path | None = None) -> tuple[str, int]:
     """Run the graph to the end of the scenario (lockstep, or free-running at rate_hz); a
     scenario without an estimator node (bearing rigs) runs recorder, controller and plant.
     Returns (failure message or '', plant exit code)."""
     params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator or "", bag, record=True, rate_hz=rate_hz,
-                          realtime_priority=realtime_priority, tick_spin=tick_spin)
+                          realtime_priority=realtime_priority, tick_spin=tick_spin, trace_dir=trace_dir)
     graph = Graph(params)
     failure, code = "", 0
     try:

@@ -58,6 +58,7 @@ class StateFeedbackLoop:
 
     def on_estimate(self, msg) -> None:
         node, k = self.node, msg.step
+        node.trace.mark("in", "state_estimate", k)
         if not node.input_arrived(k):
             return
         reference = latest_change(self.reference_changes, node.next_step, k)   # skipped samples' changes too
@@ -98,6 +99,7 @@ class AxisFeedbackLoop:
     def _on(self, name: str):
         def on_message(msg) -> None:
             k = msg.step
+            self.node.trace.mark("in", name, k)
             # a re-published sample is answered again once, at its position message
             if not self.node.input_arrived(k, complete=name == "position"):
                 return
@@ -151,7 +153,7 @@ class ControllerNode(GraphNode):
         return self.safe_command
 
     def answer(self, k: int, msg) -> None:
-        self.pub.publish(msg)
+        self.publish(self.pub, self.command.topic, msg, k)
         self.answer_sent()
         self.remember_answer(k, msg)
         self.next_step = k + 1

@@ -76,12 +76,15 @@ class EstimatorNode(GraphNode):
         self.process()
 
     def on_angle(self, msg) -> None:
+        self.trace.mark("in", "angle", msg.step)
         self.accept(self.angles, msg, lambda: checked_values(msg.angle, 1, "angle")[0], "angle", True)
 
     def on_current(self, msg) -> None:
+        self.trace.mark("in", "current", msg.step)
         self.accept(self.currents, msg, lambda: checked_values(msg.current, 2, "current"), "current", True)
 
     def on_command(self, msg) -> None:
+        self.trace.mark("in", self.command.topic, msg.step)
         if msg.step <= self.last_command_step:   # already used, or older than the one used: never stored
             self.counts["stale or duplicate commands"] += 1
             return
@@ -110,16 +113,20 @@ class EstimatorNode(GraphNode):
                 u_prev = self.command_for(k)
                 if u_prev is None:
                     return
+                self.trace.mark("work_start", "predict", k)
                 self.estimator.predict(u_prev)
+                self.trace.mark("work_end", "predict", k)
                 self.predicted = True
             if not self.sensors_ready(k):
                 return
             y = measurement_vector(self.angles.pop(k), self.currents.pop(k, ()), self.outputs)
             if self.estimator is None:
                 self.estimator = BeamEstimator(self.estimator_name, self.profile.design, self.scenario.amplifier, y)
+            self.trace.mark("work_start", "correct", k)
             est = self.estimator.correct(y)
+            self.trace.mark("work_end", "correct", k)
             msg = estimate_message(k, self.sample_time, self.estimator_name, self.state_names, est, *self.answer_store(k))
-            self.pub.publish(msg)
+            self.publish(self.pub, "state_estimate", msg, k)
             self.answer_sent()
             self.remember_answer(k, msg)
             self.counts["estimates"] += 1

@@ -119,7 +119,7 @@ class PlantSimNode(GraphNode):
         keep = self.mode == "lockstep"
         self.outbox = []
         for topic, msg in self.plant.messages(k, self.publish_clock):
-            self.pubs[topic].publish(msg)
+            self.publish(self.pubs[topic], topic, msg, k)
             if keep:
                 self.outbox.append((self.pubs[topic], msg))
         self.last_publish = time.monotonic()
@@ -131,6 +131,7 @@ class PlantSimNode(GraphNode):
 
     def on_command(self, msg) -> None:
         self.input_came()
+        self.trace.mark("in", self.command.topic, msg.step)
         if not self.started or self.exit_code is not None:
             return
         try:
@@ -147,7 +148,9 @@ class PlantSimNode(GraphNode):
             self.counts["stale or duplicate commands"] += 1
             return
         self.retries = 0
+        self.trace.mark("work_start", "step", self.step)
         self.plant.step(u)
+        self.trace.mark("work_end", "step", self.step)
         if self.step >= self.last_step:
             self.complete()
             return

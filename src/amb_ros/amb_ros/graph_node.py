@@ -9,7 +9,8 @@ plant: every message of the next sample). It is this node's share of the loop's 
 latency; on /diagnostics as turnaround_p50_us, _p99_us, _max_us over the last samples.
 
 Parameters of every graph node: scenario (YAML path), topic_namespace (/amb),
-realtime_priority (SCHED_FIFO priority of every thread of the process, 0 = ordinary)."""
+realtime_priority (SCHED_FIFO priority of every thread of the process, 0 = ordinary),
+trace_file (where to write the node's stage marks as it ends, amb_ros.stage_trace; empty = none)."""
 from __future__ import annotations
 
 import time
@@ -26,6 +27,7 @@ from .messages import checked_values
 from .profiles import load_profile
 from .qos import DIAGNOSTICS_QOS
 from .scheduling import make_process_realtime, realtime_priority_problem
+from .stage_trace import stage_trace
 from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
 
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -59,6 +61,7 @@ class GraphNode(Node):
         self._answers: dict[int, object] = {}
         self._answer_objects: dict = {}
         self.turnaround = DurationWindow()
+        self.trace = stage_trace(self.declare_parameter("trace_file", "").value, name)
         self.input_time = 0.0           # time.perf_counter() at the last input callback
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
@@ -69,6 +72,12 @@ class GraphNode(Node):
     def input_came(self) -> None:
         """Called first in every input callback: the start of a turnaround."""
         self.input_time = time.perf_counter()
+
+    def publish(self, publisher, topic: str, msg, k: int) -> None:
+        """Publish the message of sample k on `topic` (relative name), marked for the stage trace."""
+        self.trace.mark("publish_start", topic, k)
+        publisher.publish(msg)
+        self.trace.mark("publish_end", topic, k)
 
     def answer_sent(self, start: float | None = None) -> None:
         """Called after the publish that answers the input of the last input_came() (or, for a
@@ -148,11 +157,16 @@ class GraphNode(Node):
         self.publish_diagnostics()
         deadline = time.monotonic() + ACK_TIMEOUT_S
         for pub in self.publishers:
+            if pub is self._diag_pub:
+                # delivered at once, but acknowledged only after the writer's next periodic
+                # heartbeat (seconds): waiting for it held every node ACK_TIMEOUT_S at its end
+                continue
             left = deadline - time.monotonic()
             if left <= 0 or not pub.wait_for_all_acked(Duration(seconds=left)):
                 self.get_logger().warning(f"{pub.topic_name}: not acknowledged by every subscriber within "
                                           f"{ACK_TIMEOUT_S:g} s; a recording may miss its last messages")
-                return
+                break
+        self.trace.write()
 
     def close(self) -> None:
         """Called once when the process ends."""

@@ -1,0 +1,94 @@
+"""Where the samples of a graph run spend their time, from the nodes' stage marks
+(amb_ros.stage_trace; `run_graph(..., trace_dir=D)` has every node write them).
+
+Rows, medians and 99th percentiles over the samples of the run's middle (the first and last
+SKIP_SHARE of the samples left out: discovery and shutdown):
+- work: a node's computation (plant step, estimator prediction and correction), start to end;
+- publish: a node's publish of a topic, call to return;
+- hop: a topic's publish returning in one node to the input callback of another starting: the
+  middleware's delivery, the receiver's wake-up and the message's conversion to Python;
+- handling: a node's input callback starting to its answer's publish starting (the code
+  between, with its computation);
+- sample period: the plant's command input of sample k to that of k+1 (lockstep).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+SKIP_SHARE = 0.1
+
+
+@dataclass(frozen=True)
+class Stage:
+    label: str
+    p50_us: float
+    p99_us: float
+    samples: int
+
+
+def load_traces(trace_dir: Path, suffix: str) -> dict[str, dict[tuple[str, str, int], float]]:
+    """{node: {(kind, what, sample): time of its first mark}} of every trace file in the directory."""
+    traces = {}
+    for path in sorted(Path(trace_dir).glob(f"*{suffix}")):
+        doc = json.loads(path.read_text())
+        marks: dict[tuple[str, str, int], float] = {}
+        for kind, what, k, t in doc["marks"]:
+            marks.setdefault((kind, what, k), t)
+        traces[doc["node"]] = marks
+    return traces
+
+
+def _stage(label: str, a: dict, b: dict, keys, shift: int = 0) -> Stage | None:
+    """Durations b[(.., k + shift)] - a[(.., k)] over the samples both have."""
+    values = [b[k + shift] - a[k] for k in keys if k in a and k + shift in b]
+    if not values:
+        return None
+    us = np.asarray(values) * 1e6
+    return Stage(label, float(np.percentile(us, 50)), float(np.percentile(us, 99)), len(values))
+
+
+def stages(traces: dict[str, dict[tuple[str, str, int], float]], plant: str, command_topic: str) -> list[Stage]:
+    by = {node: {} for node in traces}     # node -> (kind, what) -> {sample: time}
+    for node, marks in traces.items():
+        for (kind, what, k), t in marks.items():
+            by[node].setdefault((kind, what), {})[k] = t
+    plant_inputs = by.get(plant, {}).get(("in", command_topic), {})
+    if not plant_inputs:
+        return []
+    first, last = min(plant_inputs), max(plant_inputs)
+    skip = int((last - first) * SKIP_SHARE)
+    keys = range(first + skip, last - skip + 1)
+    rows: list[Stage | None] = []
+    for node, series in by.items():
+        for kind, what in sorted(series):
+            if kind == "work_start":
+                rows.append(_stage(f"work     {node}: {what}", series[kind, what], series.get(("work_end", what), {}), keys))
+            elif kind == "publish_start":
+                rows.append(_stage(f"publish  {node}: {what}", series[kind, what], series.get(("publish_end", what), {}), keys))
+    for node, series in by.items():
+        for kind, what in sorted(series):
+            if kind != "publish_end":
+                continue
+            for receiver, received in by.items():
+                if receiver != node and ("in", what) in received:
+                    rows.append(_stage(f"hop      {what}: {node} -> {receiver}", series[kind, what], received["in", what], keys))
+    for node, series in by.items():
+        answers = [what for kind, what in series if kind == "publish_start"]
+        if node == plant or len(answers) != 1:
+            continue
+        for kind, what in sorted(series):
+            if kind == "in" and what != command_topic:
+                rows.append(_stage(f"handling {node}: {what} in -> {answers[0]} publish", series[kind, what],
+                                   series["publish_start", answers[0]], keys))
+    rows.append(_stage(f"sample period ({plant}: {command_topic} in, k -> k+1)", plant_inputs, plant_inputs, keys, shift=1))
+    return [r for r in rows if r is not None]
+
+
+def format_stages(rows: list[Stage], indent: str = "  ") -> str:
+    lines = [f"{indent}{'stage':64s} {'p50 [us]':>9s} {'p99 [us]':>9s} {'samples':>8s}"]
+    lines += [f"{indent}{r.label:64s} {r.p50_us:9.1f} {r.p99_us:9.1f} {r.samples:8d}" for r in rows]
+    return "\n".join(lines)

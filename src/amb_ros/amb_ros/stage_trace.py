@@ -1,0 +1,45 @@
+"""Stage marks of a graph node: where each sample's time goes, across processes.
+
+With the parameter `trace_file` set, a node marks what it does with each sample: an input in
+(`in`), a publish started and returned (`publish_start`, `publish_end`), a piece of work started
+and ended (`work_start`, `work_end`), each with the topic or the work's name, the sample and
+time.perf_counter(). On Linux that clock is CLOCK_MONOTONIC, one clock for every process of the
+machine, so the marks of the plant, estimator and controller line up into one timeline
+(amb_bringup.stage_report turns them into hop latencies and stage durations). The last
+MAX_MARKS marks are kept in memory and written as JSON when the node ends. Off (the default),
+a mark is one call of a method that does nothing.
+"""
+from __future__ import annotations
+
+import json
+import time
+from collections import deque
+from pathlib import Path
+
+MAX_MARKS = 200_000
+KINDS = ("in", "publish_start", "publish_end", "work_start", "work_end")
+
+
+class StageTrace:
+    def __init__(self, path: Path, node: str):
+        self.path, self.node = path, node
+        self.marks: deque[tuple[str, str, int, float]] = deque(maxlen=MAX_MARKS)
+
+    def mark(self, kind: str, what: str, k: int) -> None:
+        self.marks.append((kind, what, k, time.perf_counter()))
+
+    def write(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.path.write_text(json.dumps({"node": self.node, "clock": "CLOCK_MONOTONIC [s]", "marks": list(self.marks)}))
+
+
+class NoTrace:
+    def mark(self, kind: str, what: str, k: int) -> None:
+        pass
+
+    def write(self) -> None:
+        pass
+
+
+def stage_trace(path: str, node: str) -> StageTrace | NoTrace:
+    return StageTrace(Path(path), node) if path else NoTrace()
