@@ -25,7 +25,7 @@ import numpy as np
 from amb_core.amplifier import AmplifierMode
 from amb_core.beam.closed_loop import make_controller, run_beam
 from amb_core.beam.design import design_beam, load_setup
-from amb_core.beam.estimation import ESTIMATORS, BeamEstimator
+from amb_core.beam.estimation import BeamEstimator, estimators_for
 from amb_core.beam.linear import operating_command
 from amb_core.beam.plant import BeamPlant
 from amb_core.beam.rig import load_beam_rig
@@ -76,13 +76,13 @@ def main() -> int:
         plant.reset(0.0)
         u = operating_command(rig, mode)
         rows.append((f"plant, {mode.value} amplifier, {substeps} RK4 substeps", per_call_us(lambda: (plant.step(u), plant.sample()))))
-    for setup in ("current2", "current4", "voltage"):
+    for setup in ("current2", "current4", "voltage", "flux"):
         d = design_beam(rig, load_setup(SETUPS, setup))
         amp = AmplifierMode.IDEAL_CURRENT if setup == "current2" else (
-            AmplifierMode.VOLTAGE if setup == "voltage" else AmplifierMode.CURRENT)
+            AmplifierMode.CURRENT if setup == "current4" else AmplifierMode.VOLTAGE)
         y = d.model.y_op.copy()
         u = operating_command(rig, amp)
-        for name in ESTIMATORS:
+        for name in estimators_for(d.setup.configuration):
             est = BeamEstimator(name, d, amp, y)
             rows.append((f"estimator {name}, {setup}", per_call_us(lambda: est.step(y, u))))
             predict, correct = (lambda: est.predict(u)), (lambda: est.correct(y))
@@ -91,7 +91,7 @@ def main() -> int:
         ctrl = make_controller(d, dataclasses.replace(load_beam_scenario(ROOT / "config" / "scenarios" / "beam_voltage.yaml"),
                                                       amplifier=amp))
         x = d.model.x_op
-        rows.append((f"controller LQ, {setup}", per_call_us(lambda: ctrl.command(x))))
+        rows.append((f"controller {'LQ + flux loops' if setup == 'flux' else 'LQ'}, {setup}", per_call_us(lambda: ctrl.command(x))))
     width = max(len(r[0]) for r in rows)
     print(f"us per call: median and fastest of {REPEATS} batches of {BATCH} calls")
     print(f"{'part'.ljust(width)}    median   fastest")
