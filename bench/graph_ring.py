@@ -34,7 +34,7 @@ import time
 import yaml
 
 from amb_bringup.bag_runs import last_diagnostics, read_by_step
-from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, TRACE_SUFFIX, run_graph, write_params
+from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, TRACE_SUFFIX, graph_environment, run_graph, write_params
 from amb_bringup.stage_report import format_stages, load_traces, stages
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,12 +57,12 @@ def baseline(steps: int, priority: int = 0) -> tuple[float, dict[str, float]]:
     """The bare ring's samples/s and each bare role's median turnaround [us]."""
     ns = f"/bench_{os.getpid()}"
     script = str(ROOT / "bench" / "_ring_baseline.py")
-    others = {role: subprocess.Popen([sys.executable, script, role, str(steps), ns, str(priority)], env=dict(os.environ),
+    others = {role: subprocess.Popen([sys.executable, script, role, str(steps), ns, str(priority)], env=graph_environment(),
                                      stdout=subprocess.PIPE, text=True)
               for role in ("sink", "controller", "estimator")}
     try:
         out = subprocess.run([sys.executable, script, "plant", str(steps), ns, str(priority)], capture_output=True,
-                             text=True, env=dict(os.environ), timeout=900).stdout
+                             text=True, env=graph_environment(), timeout=900).stdout
     except subprocess.TimeoutExpired:
         out = ""
     finally:
@@ -88,7 +88,7 @@ def mixed(steps: int, scenario: Path, tmp: Path, real: set[str]) -> float:
     by bare ring processes; the bare sink stands in for the recorder. Namespace /amb."""
     script = str(ROOT / "bench" / "_ring_baseline.py")
     params = write_params(tmp / "mixed.params.yaml", scenario, "ekf_saturation", tmp / "unused.mcap", record=False)
-    env = dict(os.environ)
+    env = graph_environment()
 
     def bare(role, out=subprocess.DEVNULL):
         return subprocess.Popen([sys.executable, script, role, str(steps), "/amb"], env=env, stdout=out,

@@ -112,6 +112,33 @@ def test_controller_answers_a_bad_estimate_with_the_safe_command(ros_node):
         assert proc.wait(timeout=20) == 0
 
 
+def test_controller_answers_a_repeated_estimate_with_the_command_it_sent_for_it(ros_node):
+    """The controller fills kept message objects; the answer it remembers for a sample must stay
+    the one it sent, however many samples it answered since (within the remembered ones)."""
+    from amb_ros.graph_node import REPUBLISH_MEMORY
+    ns = f"/amb_fault_{os.getpid()}_r"
+    proc = start(CONTROLLER, ns)
+    try:
+        commands, diag = [], {}
+        ros_node.create_subscription(amb_msg.VoltageCommand, f"{ns}/voltage_command", commands.append, GRAPH_QOS)
+        diagnostics_of(ros_node, "controller", diag)
+        est = ros_node.create_publisher(amb_msg.StateEstimate, f"{ns}/state_estimate", GRAPH_QOS)
+        assert spin_until(ros_node, lambda: est.get_subscription_count() > 0)
+        n = REPUBLISH_MEMORY + 2
+        for k in range(n):      # distinct angles: distinct commands
+            est.publish(stamped(amb_msg.StateEstimate(state=[1e-4 * k, 0.0, 2.0, 2.0]), k))
+        assert spin_until(ros_node, lambda: len(commands) == n)
+        again = n - REPUBLISH_MEMORY               # the oldest sample still remembered
+        est.publish(stamped(amb_msg.StateEstimate(state=[1e-4 * again, 0.0, 2.0, 2.0]), again))
+        assert spin_until(ros_node, lambda: len(commands) == n + 1)
+        assert commands[-1].step == again
+        assert list(commands[-1].voltage) == list(commands[again].voltage) != list(commands[n - 1].voltage)
+        assert spin_until(ros_node, lambda: int(diag.get("duplicate estimates", 0)) == 1)
+    finally:
+        proc.send_signal(2)
+        assert proc.wait(timeout=20) == 0
+
+
 def test_plant_watchdog_republishes_a_stalled_sample_then_gives_up(ros_node):
     from amb_bringup.graph_run import PLANT
     ns = f"/amb_fault_{os.getpid()}_p"

@@ -28,6 +28,7 @@ from amb_ros.scheduling import realtime_priority_problem, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
 
 from .bag_runs import bag_to_run
+from .cli_paths import repo_root
 from .sim_report import print_scenario, stability_warnings
 
 STOP_TIMEOUT_S = 10.0
@@ -60,6 +61,7 @@ STALE_ESTIMATE_PERIODS = 5
 # the topics' history of 1000, see amb_ros.qos)
 RECORDER_LAG = 400
 TRACE_SUFFIX = ".trace.json"
+FASTDDS_PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
 
 def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, record: bool,
@@ -96,6 +98,14 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
     return path
 
 
+def graph_environment() -> dict[str, str]:
+    """The environment of the graph's processes: this one, with the project's Fast DDS profiles
+    (config/dds/fastdds_profiles.xml: a 100 ms writer heartbeat) unless a profiles file is set."""
+    env = dict(os.environ)
+    env.setdefault(FASTDDS_PROFILES_VARIABLE, str(repo_root() / "config" / "dds" / "fastdds_profiles.xml"))
+    return env
+
+
 class Graph:
     """The child processes of one run, stopped in reverse order of start."""
 
@@ -105,7 +115,7 @@ class Graph:
 
     def start(self, exe: Executable) -> None:
         proc = subprocess.Popen([str(exe.path), "--ros-args", "--params-file", str(self.params)],
-                                env=dict(os.environ), start_new_session=True)
+                                env=graph_environment(), start_new_session=True)
         self.procs.append((exe, proc))
 
     def crashed(self, ignore: Executable | None = None) -> tuple[Executable, int] | None:

@@ -153,14 +153,12 @@ class GraphNode(Node):
         its publisher, so a recorder that lags (it runs at a lower priority) would lose the end
         of the run if the process went away first. A subscriber that died never acknowledges:
         give up after ACK_TIMEOUT_S in all. The node's last diagnostics (final counts and
-        turnaround) go out first, so they are in a recording too."""
+        turnaround) go out first, so they are in a recording too. A reader acknowledges at the
+        writer's next heartbeat: Fast DDS's default period, 3 s, would hold most nodes the whole
+        ACK_TIMEOUT_S; `amb-hil run` gives them 100 ms (config/dds/fastdds_profiles.xml)."""
         self.publish_diagnostics()
         deadline = time.monotonic() + ACK_TIMEOUT_S
         for pub in self.publishers:
-            if pub is self._diag_pub:
-                # delivered at once, but acknowledged only after the writer's next periodic
-                # heartbeat (seconds): waiting for it held every node ACK_TIMEOUT_S at its end
-                continue
             left = deadline - time.monotonic()
             if left <= 0 or not pub.wait_for_all_acked(Duration(seconds=left)):
                 self.get_logger().warning(f"{pub.topic_name}: not acknowledged by every subscriber within "
