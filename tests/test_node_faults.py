@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 import os
 import subprocess
 import time
@@ -90,8 +91,11 @@ def test_estimator_rejects_nan_and_wrong_length_and_estimates_good_data(ros_node
         assert proc.wait(timeout=20) == 0
 
 
-def test_controller_answers_a_bad_estimate_with_the_safe_command(ros_node):
-    ns = f"/amb_fault_{os.getpid()}_c"
+@contextmanager
+def controller_under_test(ros_node, suffix: str):
+    """A controller node in a namespace of its own: (the commands it sends, its diagnostics, a
+    publisher of estimates to it). Ended by SIGINT, which it must survive cleanly."""
+    ns = f"/amb_fault_{os.getpid()}_{suffix}"
     proc = start(CONTROLLER, ns)
     try:
         commands, diag = [], {}
@@ -99,6 +103,14 @@ def test_controller_answers_a_bad_estimate_with_the_safe_command(ros_node):
         diagnostics_of(ros_node, "controller", diag)
         est = ros_node.create_publisher(amb_msg.StateEstimate, f"{ns}/state_estimate", GRAPH_QOS)
         assert spin_until(ros_node, lambda: est.get_subscription_count() > 0)
+        yield commands, diag, est
+    finally:
+        proc.send_signal(2)
+        assert proc.wait(timeout=20) == 0
+
+
+def test_controller_answers_a_bad_estimate_with_the_safe_command(ros_node):
+    with controller_under_test(ros_node, "c") as (commands, diag, est):
         est.publish(stamped(amb_msg.StateEstimate(state=[0.0, math.inf, 2.0, 2.0]), 0))
         est.publish(stamped(amb_msg.StateEstimate(state=[0.0, 0.0]), 1))
         assert spin_until(ros_node, lambda: len(commands) == 2 and int(diag.get("rejected estimates", 0)) == 2)
@@ -107,23 +119,13 @@ def test_controller_answers_a_bad_estimate_with_the_safe_command(ros_node):
         safe = list(operating_command(rig, AmplifierMode.VOLTAGE))
         assert [list(c.voltage) for c in commands] == [safe, safe]
         assert [c.step for c in commands] == [0, 1]
-    finally:
-        proc.send_signal(2)
-        assert proc.wait(timeout=20) == 0
 
 
 def test_controller_answers_a_repeated_estimate_with_the_command_it_sent_for_it(ros_node):
     """The controller fills kept message objects; the answer it remembers for a sample must stay
     the one it sent, however many samples it answered since (within the remembered ones)."""
     from amb_ros.graph_node import REPUBLISH_MEMORY
-    ns = f"/amb_fault_{os.getpid()}_r"
-    proc = start(CONTROLLER, ns)
-    try:
-        commands, diag = [], {}
-        ros_node.create_subscription(amb_msg.VoltageCommand, f"{ns}/voltage_command", commands.append, GRAPH_QOS)
-        diagnostics_of(ros_node, "controller", diag)
-        est = ros_node.create_publisher(amb_msg.StateEstimate, f"{ns}/state_estimate", GRAPH_QOS)
-        assert spin_until(ros_node, lambda: est.get_subscription_count() > 0)
+    with controller_under_test(ros_node, "r") as (commands, diag, est):
         n = REPUBLISH_MEMORY + 2
         for k in range(n):      # distinct angles: distinct commands
             est.publish(stamped(amb_msg.StateEstimate(state=[1e-4 * k, 0.0, 2.0, 2.0]), k))
@@ -134,9 +136,6 @@ def test_controller_answers_a_repeated_estimate_with_the_command_it_sent_for_it(
         assert commands[-1].step == again
         assert list(commands[-1].voltage) == list(commands[again].voltage) != list(commands[n - 1].voltage)
         assert spin_until(ros_node, lambda: int(diag.get("duplicate estimates", 0)) == 1)
-    finally:
-        proc.send_signal(2)
-        assert proc.wait(timeout=20) == 0
 
 
 def test_plant_watchdog_republishes_a_stalled_sample_then_gives_up(ros_node):
