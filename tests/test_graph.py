@@ -237,9 +237,13 @@ def test_run_command_prints_the_metrics_from_the_bag(tmp_path):
     from helpers import amb_hil
     scenario_file = short_scenario(tmp_path, "beam_current2_ideal_source", duration=0.004, step_time=0.002)
     bag = tmp_path / "cli.mcap"
-    proc = amb_hil("run", scenario_file, "--out", bag, "--plot", tmp_path / "cli.png", timeout=180)
+    proc = amb_hil("run", scenario_file, "--out", bag, "--plot", tmp_path / "cli.png", "--trace", tmp_path / "trace",
+                   timeout=180)
     assert proc.returncode == 0, proc.stderr
     assert "min angle [mrad]" in proc.stdout and f"bag: {bag} (201 samples)" in proc.stdout
+    # current2 on an ideal source: the plant's command is the current reference
+    assert "hop      current_reference: controller -> plant_sim" in proc.stdout
+    assert "sample period (plant_sim: current_reference in, k -> k+1)" in proc.stdout
     assert (tmp_path / "cli.png").stat().st_size > 10_000
     assert (tmp_path / "cli.params.yaml").is_file()
 

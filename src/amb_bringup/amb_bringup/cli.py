@@ -117,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_graph_options(g)
     g.add_argument("--out", help="bag path (default runs/<scenario>.mcap)")
     g.add_argument("--plot", help="write a PNG of the recorded run")
+    g.add_argument("--trace", metavar="DIR", help="the nodes write their stage marks to DIR; print where each "
+                                                  "sample's time went (hops, publishes, computation, period)")
     g.set_defaults(func=cmd_run)
 
     q = sub.add_parser("params", help="write the ROS 2 parameters file of a scenario's nodes (for ros2 run)")

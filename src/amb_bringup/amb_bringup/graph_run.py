@@ -30,6 +30,7 @@ from amb_ros.topics import DEFAULT_NAMESPACE
 from .bag_runs import bag_to_run
 from .cli_paths import repo_root
 from .sim_report import print_scenario, stability_warnings
+from .stage_report import format_stages, load_traces, stages
 
 STOP_TIMEOUT_S = 10.0
 
@@ -238,10 +239,15 @@ def main(args) -> int:
     mode = "lockstep" if args.free_running is None else f"free-running at {args.free_running:g} Hz"
     print(f"running {scenario.name} as a node graph ({estimator or 'no estimator node'}, {mode}), recording to {bag}",
           file=sys.stderr, flush=True)
+    trace_dir = Path(args.trace) if args.trace else None
     failure, _ = run_graph(scenario_file, estimator, bag, rate_hz=args.free_running,
-                           realtime_priority=args.realtime_priority, tick_spin=args.tick_spin)
+                           realtime_priority=args.realtime_priority, tick_spin=args.tick_spin, trace_dir=trace_dir)
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
+    if trace_dir is not None:
+        command_topic = profile_class(scenario_file)(scenario_file).command.topic
+        rows = stages(load_traces(trace_dir, TRACE_SUFFIX), "plant_sim", command_topic)
+        print(f"where the samples' time went (stage trace in {trace_dir}):\n{format_stages(rows)}\n")
     if estimator is None:
         return report_bearing_bag(args, scenario, bag, failure)
     design = design_beam(scenario.rig, scenario.setup)

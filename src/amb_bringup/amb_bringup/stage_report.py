@@ -6,7 +6,9 @@ SKIP_SHARE of the samples left out: discovery and shutdown):
 - work: a node's computation (plant step, estimator prediction and correction), start to end;
 - publish: a node's publish of a topic, call to return;
 - hop: a topic's publish returning in one node to the input callback of another starting: the
-  middleware's delivery, the receiver's wake-up and the message's conversion to Python;
+  middleware's delivery, the receiver's wake-up and the message's conversion to Python. Negative
+  when the receiver started before the publish returned (a publish returns once every reader,
+  the recorder's too, has the message): then that publish and the hop overlap;
 - handling: a node's input callback starting to its answer's publish starting (the code
   between, with its computation);
 - sample period: the plant's command input of sample k to that of k+1 (lockstep).
