@@ -93,3 +93,18 @@ def test_flux_control_lifts_off_and_holds_the_reference(name, estimator):
     else:
         assert m.liftup_settling_ms < 10.0 and m.step_settling_ms < 10.0 and m.step_overshoot_pct < 10.0
         assert abs(m.step_final_error_mrad) < 1e-4 * limit * 1e3
+
+
+def test_sensor_noise_is_the_seeded_sequence_of_one_draw_per_sample():
+    """Noise drawn in blocks: sample k still gets the k-th three standard normal draws of the
+    seeded generator times the std, across block boundaries."""
+    from amb_core.beam.plant import BeamSample
+    from amb_core.beam.sensors import NOISE_BLOCK, BeamSensors
+    sensors = BeamSensors(1e-4, 2e-2, seed=7)
+    reference = np.random.default_rng(7)
+    truth = BeamSample(1e-3, (2.0, 1.5), (0.4, 0.3), (5.0, 4.0))
+    for k in range(2 * NOISE_BLOCK + 5):
+        n = reference.standard_normal(3) * np.array([1e-4, 2e-2, 2e-2])
+        r = sensors.read(truth)
+        assert (r.theta, *r.currents) == (1e-3 + n[0], 2.0 + n[1], 1.5 + n[2]), k
+        assert (r.flux_densities, r.voltages) == (truth.flux_densities, truth.voltages)

@@ -38,12 +38,30 @@ def sensor_noise_std(design: BeamDesign) -> tuple[float, float]:
     return float(std[0]), float(std[1]) if std.size > 1 else 0.0
 
 
+NOISE_BLOCK = 1024     # samples of noise drawn at once
+
+
 class BeamSensors:
+    """The noise of sample k is (angle, current 1, current 2) std times the k-th three standard
+    normal draws of the seeded generator. They are drawn NOISE_BLOCK samples at a time: the
+    generator fills an array with the same draws in the same order as one call per sample, and
+    one draw of three numbers per sample cost more than the rest of `read` (it runs on the node
+    graph's critical path)."""
+
     def __init__(self, angle_std: float, current_std: float, seed: int, enabled: bool = True):
         self.std = np.array([angle_std, current_std, current_std]) if enabled else np.zeros(3)
         self.rng = np.random.default_rng(seed)
+        self._noise: list[list[float]] = []
+        self._next = 0
+
+    def _noise_of_next_sample(self) -> list[float]:
+        if self._next == len(self._noise):
+            self._noise = (self.rng.standard_normal((NOISE_BLOCK, 3)) * self.std).tolist()
+            self._next = 0
+        self._next += 1
+        return self._noise[self._next - 1]
 
     def read(self, sample: BeamSample) -> BeamReading:
-        n = self.rng.standard_normal(3) * self.std
-        return BeamReading(sample.theta + n[0], (sample.currents[0] + n[1], sample.currents[1] + n[2]),
+        n0, n1, n2 = self._noise_of_next_sample()
+        return BeamReading(sample.theta + n0, (sample.currents[0] + n1, sample.currents[1] + n2),
                            sample.flux_densities, sample.voltages)
