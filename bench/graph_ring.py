@@ -34,7 +34,7 @@ import time
 import yaml
 
 from amb_bringup.bag_runs import last_diagnostics, read_by_step
-from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, TRACE_SUFFIX, graph_environment, run_graph, write_params
+from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, graph_environment, run_graph, write_params
 from amb_bringup.stage_report import format_stages, load_traces, stages
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -159,7 +159,7 @@ def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
     traced_rate = float(plant_diagnostics(tmp / "traced.mcap").get("samples_per_s", "nan"))
     return {"bases": bases, "reals": reals, "lost": lost, "failure": "; ".join(failures),
             "scheduling": diagnostics.get("scheduling", "?"), "turnarounds": turnarounds,
-            "stages": stages(load_traces(trace_dir, TRACE_SUFFIX), "plant_sim", "voltage_command"),
+            "stages": stages(load_traces(trace_dir)),
             "traced": f"{traced_rate:.0f} samples/s {failure or 'ok'}"}
 
 

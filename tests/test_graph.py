@@ -15,7 +15,7 @@ from mcap.reader import make_reader
 
 from amb_bringup.bag_runs import bag_to_run, last_diagnostics, read_by_step
 from amb_bringup.stage_report import SKIP_SHARE, load_traces, stages
-from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, RECORDER, TRACE_SUFFIX, run_graph
+from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, RECORDER, run_graph
 from amb_core.beam.closed_loop import run_beam
 from amb_core.beam.design import design_beam
 from amb_core.beam.scenario import load_beam_scenario
@@ -116,9 +116,9 @@ def test_stage_trace_lines_up_the_nodes_of_every_sample(voltage_run):
     """The traced lockstep run: each node's marks in its file, the report's rows for every
     computation, publish and hop of the ring, over the samples of the run's middle."""
     scenario_file, bag = voltage_run
-    traces = load_traces(bag.parent / "trace", TRACE_SUFFIX)
+    traces = load_traces(bag.parent / "trace")
     assert set(traces) == {"plant_sim", "estimator", "controller"}
-    rows = {r.label: r for r in stages(traces, "plant_sim", "voltage_command")}
+    rows = {r.label: r for r in stages(traces)}
     steps = load_beam_scenario(scenario_file).steps
     middle = steps + 1 - 2 * int(steps * SKIP_SHARE)     # samples 0..steps without the first and last share
     expected = ["work     plant_sim: step", "work     estimator: predict", "work     estimator: correct",

@@ -30,7 +30,7 @@ from amb_ros.topics import DEFAULT_NAMESPACE
 from .bag_runs import bag_to_run
 from .cli_paths import repo_root
 from .sim_report import print_scenario, stability_warnings
-from .stage_report import format_stages, load_traces, stages
+from .stage_report import format_stages, load_traces, stages, trace_file
 
 STOP_TIMEOUT_S = 10.0
 
@@ -61,7 +61,6 @@ STALE_ESTIMATE_PERIODS = 5
 # lockstep: the plant holds the ring while the recorder is this many samples behind (well inside
 # the topics' history of 1000, see amb_ros.qos)
 RECORDER_LAG = 400
-TRACE_SUFFIX = ".trace.json"
 FASTDDS_PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
 
@@ -81,7 +80,7 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
     for name, node in (("plant_sim", plant), ("controller", controller), ("estimator", estimator_params)):
         node["realtime_priority"] = int(realtime_priority)
         if trace_dir is not None:
-            node["trace_file"] = str((trace_dir / f"{name}{TRACE_SUFFIX}").resolve())
+            node["trace_file"] = str(trace_file(trace_dir, name).resolve())
     if rate_hz is not None:
         plant["rate_hz"] = float(rate_hz)
         plant["tick_spin"] = float(tick_spin)
@@ -245,8 +244,7 @@ def main(args) -> int:
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
     if trace_dir is not None:
-        command_topic = profile_class(scenario_file)(scenario_file).command.topic
-        rows = stages(load_traces(trace_dir, TRACE_SUFFIX), "plant_sim", command_topic)
+        rows = stages(load_traces(trace_dir))
         print(f"where the samples' time went (stage trace in {trace_dir}):\n{format_stages(rows)}\n")
     if estimator is None:
         return report_bearing_bag(args, scenario, bag, failure)

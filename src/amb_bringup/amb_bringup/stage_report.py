@@ -12,6 +12,8 @@ SKIP_SHARE of the samples left out: discovery and shutdown):
 - handling: a node's input callback starting to its answer's publish starting (the code
   between, with its computation);
 - sample period: the plant's command input of sample k to that of k+1 (lockstep).
+
+The plant marks one input, its command, so the command topic is read from its marks.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 SKIP_SHARE = 0.1
+TRACE_SUFFIX = ".trace.json"     # <node><TRACE_SUFFIX> in a run's trace directory
 
 
 @dataclass(frozen=True)
@@ -32,10 +35,14 @@ class Stage:
     samples: int
 
 
-def load_traces(trace_dir: Path, suffix: str) -> dict[str, dict[tuple[str, str, int], float]]:
+def trace_file(trace_dir: Path, node: str) -> Path:
+    return trace_dir / f"{node}{TRACE_SUFFIX}"
+
+
+def load_traces(trace_dir: Path) -> dict[str, dict[tuple[str, str, int], float]]:
     """{node: {(kind, what, sample): time of its first mark}} of every trace file in the directory."""
     traces = {}
-    for path in sorted(Path(trace_dir).glob(f"*{suffix}")):
+    for path in sorted(Path(trace_dir).glob(f"*{TRACE_SUFFIX}")):
         doc = json.loads(path.read_text())
         marks: dict[tuple[str, str, int], float] = {}
         for kind, what, k, t in doc["marks"]:
@@ -53,14 +60,16 @@ def _stage(label: str, a: dict, b: dict, keys, shift: int = 0) -> Stage | None:
     return Stage(label, float(np.percentile(us, 50)), float(np.percentile(us, 99)), len(values))
 
 
-def stages(traces: dict[str, dict[tuple[str, str, int], float]], plant: str, command_topic: str) -> list[Stage]:
+def stages(traces: dict[str, dict[tuple[str, str, int], float]], plant: str = "plant_sim") -> list[Stage]:
     by = {node: {} for node in traces}     # node -> (kind, what) -> {sample: time}
     for node, marks in traces.items():
         for (kind, what, k), t in marks.items():
             by[node].setdefault((kind, what), {})[k] = t
-    plant_inputs = by.get(plant, {}).get(("in", command_topic), {})
-    if not plant_inputs:
+    plant_inputs_of = [what for kind, what in by.get(plant, {}) if kind == "in"]
+    if len(plant_inputs_of) != 1:
         return []
+    command_topic = plant_inputs_of[0]
+    plant_inputs = by[plant]["in", command_topic]
     first, last = min(plant_inputs), max(plant_inputs)
     skip = int((last - first) * SKIP_SHARE)
     keys = range(first + skip, last - skip + 1)

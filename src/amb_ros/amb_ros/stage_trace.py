@@ -17,7 +17,6 @@ from collections import deque
 from pathlib import Path
 
 MAX_MARKS = 200_000
-KINDS = ("in", "publish_start", "publish_end", "work_start", "work_end")
 
 
 class StageTrace:

@@ -45,8 +45,8 @@ class BeamSensors:
     """The noise of sample k is (angle, current 1, current 2) std times the k-th three standard
     normal draws of the seeded generator. They are drawn NOISE_BLOCK samples at a time: the
     generator fills an array with the same draws in the same order as one call per sample, and
-    one draw of three numbers per sample cost more than the rest of `read` (it runs on the node
-    graph's critical path)."""
+    a draw of three numbers per sample was about half the time of `read`, which runs on the node
+    graph's critical path."""
 
     def __init__(self, angle_std: float, current_std: float, seed: int, enabled: bool = True):
         self.std = np.array([angle_std, current_std, current_std]) if enabled else np.zeros(3)
