@@ -3,14 +3,15 @@
 <package format="3">
   <name>amb_core</name>
   <version>0.1.0</version>
-  <description>Numerical core of AMB HIL: magnetic-bearing physics, linear design, estimators, controllers, offline closed loop and metrics. Pure Python, no ROS import.</description>
+  <description>Numerical core of AMB HIL: magnetic-bearing physics, linear design, estimators, controllers, offline closed loop and metrics. Python (the per-sample kernels compiled with numba), no ROS import.</description>
   <maintainer email="dev@amb-hil.invalid">AMB HIL developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- python-control and filterpy have no rosdep key: pip install control filterpy (README) -->
+  <!-- python-control, filterpy and numba (the compiled kernels, amb_core.compiled) come from pip:
+       pip install control filterpy numba (README) -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

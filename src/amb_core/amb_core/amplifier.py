@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from enum import Enum
 
+from .compiled import jitable
+
 
 class AmplifierMode(str, Enum):
     CURRENT = "current"              # proportional current loop u = K_c (i_r - i), eq. (11) voltage limit
@@ -15,6 +17,7 @@ class AmplifierMode(str, Enum):
 SATURATED_SLOPE = 0.01
 
 
+@jitable
 def limited_voltage(u_ref: float, u_dc: float) -> float:
     """eq. (11): u = u_r inside +-u_dc, else sign(u_r) 0.99 u_dc + 0.01 u_r."""
     if -u_dc < u_ref < u_dc:
@@ -23,15 +26,18 @@ def limited_voltage(u_ref: float, u_dc: float) -> float:
     return (knee if u_ref > 0.0 else -knee) + SATURATED_SLOPE * u_ref
 
 
+@jitable
 def limited_voltage_slope(u_ref: float, u_dc: float) -> float:
     """d u / d u_r of eq. (11) (left-closed rule at |u_r| = u_dc: the saturated slope)."""
     return 1.0 if -u_dc < u_ref < u_dc else SATURATED_SLOPE
 
 
+@jitable
 def limited_current_reference(i_ref: float, lowest: float, highest: float) -> float:
     """Reference limiter of a current amplifier: references outside [lowest, highest] are clipped."""
     return lowest if i_ref < lowest else highest if i_ref > highest else i_ref
 
 
+@jitable
 def current_reference_slope(i_ref: float, lowest: float, highest: float) -> float:
     return 1.0 if lowest <= i_ref <= highest else 0.0

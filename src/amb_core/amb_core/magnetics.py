@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .bh_curve import MU0, BHCurve
+from .compiled import jitable
 
 
 @dataclass(frozen=True)
@@ -34,70 +35,125 @@ def flux_for_force(force: float, pole_area: float) -> float:
     return (force * MU0 * pole_area) ** 0.5
 
 
-class SaturatingCircuit:
+@jitable
+def _segment_of_flux_density(b_abs: float, segments) -> int:
+    """Index of the segment that holds |B| = b_abs (left-closed segments, bh_curve.py): a
+    linear search, the curves have a handful of segments."""
+    k = 0
+    for j in range(1, len(segments)):
+        if b_abs >= segments[j][0]:
+            k = j
+        else:
+            break
+    return k
+
+
+@jitable
+def _flux_density_on_segment(current: float, gap: float, circuit, segments):
+    """(B, segment index, denominator of eq. (3)) for coil current and air gap.
+
+    The segment is the one whose eq. (3) solution lies in it: the total mmf of eq. (1) grows
+    monotonically with B, so compare against the mmf at each segment's start."""
+    saturating, turns, _, iron_length = circuit
+    if not saturating:
+        return MU0 * turns * current / (2.0 * gap), 0, 2.0 * gap
+    mmf = turns * current
+    sign = -1.0 if mmf < 0.0 else 1.0
+    mmf_abs = abs(mmf)
+    k = 0
+    for j in range(1, len(segments)):
+        if mmf_abs >= segments[j][3] + segments[j][4] * gap:
+            k = j
+        else:
+            break
+    _, a, b, _, _ = segments[k]
+    den = iron_length * MU0 + 2.0 * gap * b
+    return sign * MU0 * (iron_length * a + b * mmf_abs) / den, k, den
+
+
+@jitable
+def coil_flux_density(current: float, gap: float, circuit, segments) -> float:
+    """eq. (3): B from coil current and air gap (ideal iron: B = mu0 N i / (2 l))."""
+    return _flux_density_on_segment(current, gap, circuit, segments)[0]
+
+
+@jitable
+def coil_flux_density_partials(current: float, gap: float, circuit, segments):
+    """(B, dB/di, dB/dl) of eq. (3) on the segment the operating point lies in."""
+    saturating, turns, _, _ = circuit
+    b, k, den = _flux_density_on_segment(current, gap, circuit, segments)
+    if not saturating:
+        return b, MU0 * turns / den, -b / gap
+    slope = segments[k][2]
+    return b, MU0 * slope * turns / den, -2.0 * slope * b / den
+
+
+@jitable
+def coil_current(phi: float, gap: float, circuit, segments) -> float:
+    """eq. (13): coil current from flux and air gap, on the segment that holds |B|: the mmf of
+    eq. (1), N i = H l_Fe + B 2 l / mu0, with H from the inverse of eq. (2) (ideal iron: the
+    air part alone)."""
+    saturating, turns, area, iron_length = circuit
+    if not saturating:
+        return phi * 2.0 * gap / (MU0 * area * turns)
+    sign = -1.0 if phi < 0.0 else 1.0
+    b_abs = abs(phi) / area
+    _, a, b, _, _ = segments[_segment_of_flux_density(b_abs, segments)]
+    return sign * ((b_abs - a) / b * iron_length + b_abs * 2.0 * gap / MU0) / turns
+
+
+@jitable
+def coil_current_partials(phi: float, gap: float, circuit, segments):
+    """(i, di/dPhi, di/dl) of eq. (13), the slope from the segment `coil_current` uses."""
+    saturating, turns, area, iron_length = circuit
+    if not saturating:
+        k = 2.0 / (MU0 * area * turns)
+        return coil_current(phi, gap, circuit, segments), gap * k, phi * k
+    di_dl = 2.0 * phi / (MU0 * area * turns)
+    slope = segments[_segment_of_flux_density(abs(phi) / area, segments)][2]
+    di_dphi = (2.0 * gap / (MU0 * area) + iron_length / (slope * area)) / turns
+    return coil_current(phi, gap, circuit, segments), di_dphi, di_dl
+
+
+class _Circuit:
+    """The methods of both circuits: eqs. (3) and (13) on `constants` = (saturating, N, S, l_Fe)
+    and `segments`, the tuples the compiled kernels take (amb_core.compiled)."""
+
+    constants: tuple
+    segments: tuple
+
+    def flux_density(self, current: float, gap: float) -> float:
+        """eq. (3): B from coil current and air gap."""
+        return coil_flux_density(current, gap, self.constants, self.segments)
+
+    def flux_density_partials(self, current: float, gap: float) -> tuple[float, float, float]:
+        """(B, dB/di, dB/dl) of eq. (3)."""
+        return coil_flux_density_partials(current, gap, self.constants, self.segments)
+
+    def current(self, phi: float, gap: float) -> float:
+        """eq. (13): coil current from flux and air gap."""
+        return coil_current(phi, gap, self.constants, self.segments)
+
+    def current_partials(self, phi: float, gap: float) -> tuple[float, float, float]:
+        """(i, di/dPhi, di/dl) of eq. (13)."""
+        return coil_current_partials(phi, gap, self.constants, self.segments)
+
+
+class SaturatingCircuit(_Circuit):
     """Iron path with the BH curve of eq. (2), air gap in series, eq. (1)."""
 
     saturating = True
 
     def __init__(self, magnet: Electromagnet, bh: BHCurve):
         self.magnet, self.bh = magnet, bh
-        # Eqs. (3) and (13) run in every RK4 stage, so their constants are kept: the mmf of
-        # eq. (1) at the start of each segment after the first (which starts at zero) as (iron
-        # part, air part per metre of gap) for the segment search of eq. (3); the magnet's
-        # constants as attributes of their own and the segment search of eq. (13) as a bound
-        # method (fewer lookups and calls: current() 0.41 -> 0.30 us, flux_density()
-        # 0.62 -> 0.41 us, measured)
-        self._mmf_at_starts = [(seg.h_start * magnet.iron_length, seg.b_start * 2.0 / MU0) for seg in bh.segments[1:]]
-        self._turns, self._area, self._lfe = magnet.turns, magnet.pole_area, magnet.iron_length
-        self._mu0_area = MU0 * magnet.pole_area
-        self._mu0_area_turns = self._mu0_area * magnet.turns
-        self._segments, self._segment_index_for_b = bh.segments, bh.segment_index_for_b
-
-    def _flux_density_on_segment(self, current: float, gap: float):
-        """(B, segment, denominator of eq. (3)) for coil current and air gap.
-
-        The segment is the one whose eq. (3) solution lies in it: the total mmf of eq. (1)
-        grows monotonically with B, so compare against the mmf at each segment's start."""
-        mmf = self._turns * current
-        sign = -1.0 if mmf < 0.0 else 1.0
-        mmf_abs = abs(mmf)
-        k = 0
-        for iron, air_per_gap in self._mmf_at_starts:
-            if mmf_abs >= iron + air_per_gap * gap:
-                k += 1
-            else:
-                break
-        s = self._segments[k]
-        den = self._lfe * MU0 + 2.0 * gap * s.b
-        return sign * MU0 * (self._lfe * s.a + s.b * mmf_abs) / den, s, den
-
-    def flux_density(self, current: float, gap: float) -> float:
-        """eq. (3): B from coil current and air gap."""
-        return self._flux_density_on_segment(current, gap)[0]
-
-    def flux_density_partials(self, current: float, gap: float) -> tuple[float, float, float]:
-        """(B, dB/di, dB/dl) of eq. (3) on the segment the operating point lies in."""
-        b, s, den = self._flux_density_on_segment(current, gap)
-        return b, MU0 * s.b * self._turns / den, -2.0 * s.b * b / den
-
-    def current(self, phi: float, gap: float) -> float:
-        """eq. (13): coil current from flux and air gap, on the segment that holds |B|: the mmf of
-        eq. (1), N i = H l_Fe + B 2 l / mu0, with H from the inverse of eq. (2). Written out
-        rather than calling helpers: it runs in every RK4 stage."""
-        sign = -1.0 if phi < 0.0 else 1.0
-        b_abs = abs(phi) / self._area
-        s = self._segments[self._segment_index_for_b(b_abs)]
-        return sign * ((b_abs - s.a) / s.b * self._lfe + b_abs * 2.0 * gap / MU0) / self._turns
-
-    def current_partials(self, phi: float, gap: float) -> tuple[float, float, float]:
-        """(i, di/dPhi, di/dl) of eq. (13), the slope from the segment `current` uses."""
-        s = self._segments[self._segment_index_for_b(abs(phi) / self._area)]
-        di_dphi = (2.0 * gap / self._mu0_area + self._lfe / (s.b * self._area)) / self._turns
-        di_dl = 2.0 * phi / self._mu0_area_turns
-        return self.current(phi, gap), di_dphi, di_dl
+        self.constants = (True, float(magnet.turns), float(magnet.pole_area), float(magnet.iron_length))
+        # per segment (B at its start, a_k, b_k, and the mmf of eq. (1) at its start as iron
+        # part and air part per metre of gap), for the segment searches of eqs. (3) and (13)
+        self.segments = tuple((float(seg.b_start), float(seg.a), float(seg.b), float(seg.h_start * magnet.iron_length),
+                               float(seg.b_start * 2.0 / MU0)) for seg in bh.segments)
 
 
-class IdealIronCircuit:
+class IdealIronCircuit(_Circuit):
     """Infinite iron permeability: B = mu0 N i / (2 l), eq. (3) with l_Fe/mu_Fe -> 0, the
     classical model behind eq. (5)."""
 
@@ -105,23 +161,8 @@ class IdealIronCircuit:
 
     def __init__(self, magnet: Electromagnet):
         self.magnet = magnet
-
-    def flux_density(self, current: float, gap: float) -> float:
-        return MU0 * self.magnet.turns * current / (2.0 * gap)
-
-    def flux_density_partials(self, current: float, gap: float) -> tuple[float, float, float]:
-        b = self.flux_density(current, gap)
-        return b, MU0 * self.magnet.turns / (2.0 * gap), -b / gap
-
-    def current(self, phi: float, gap: float) -> float:
-        """eq. (13) with ideal iron."""
-        m = self.magnet
-        return phi * 2.0 * gap / (MU0 * m.pole_area * m.turns)
-
-    def current_partials(self, phi: float, gap: float) -> tuple[float, float, float]:
-        m = self.magnet
-        k = 2.0 / (MU0 * m.pole_area * m.turns)
-        return self.current(phi, gap), gap * k, phi * k
+        self.constants = (False, float(magnet.turns), float(magnet.pole_area), float(magnet.iron_length))
+        self.segments = ((0.0, 0.0, 1.0, 0.0, 0.0),)     # unused by ideal iron; the kernels' type needs one
 
 
 def inductance(circuit, current: float, gap: float) -> float:

@@ -20,11 +20,12 @@ import numpy as np
 
 from ..amplifier import AmplifierMode
 from ..design import sampled_noise
+from ..compiled import kernel
 from ..estimators import Estimate, ExtendedKalmanFilter, SteadyStateKalmanFilter
 from .design import BeamDesign
 from .flux_observer import flux_observer_of
 from .linear import DESIGN_COORDINATES, amplifier_of, command_offset, flux_to_current_coordinates, flux_to_current_transform
-from .models import AngleStateModel, FluxStateModel
+from .models import AngleStateModel, FluxStateModel, flux_state_output_with_jacobian
 
 ESTIMATORS = ("steady_state", "ekf_saturation", "ekf_classical")    # every configuration has these
 FLUX_ESTIMATORS = ("flux_observer",)                                  # and configuration flux this one too
@@ -34,6 +35,15 @@ ALL_ESTIMATORS = ESTIMATORS + FLUX_ESTIMATORS
 def estimators_for(configuration: str) -> tuple[str, ...]:
     """The estimators a design of this configuration can run."""
     return ALL_ESTIMATORS if configuration == "flux" else ESTIMATORS
+
+
+@kernel
+def flux_to_current_estimate(x, P, model, circuit, segments):
+    """A FluxStateModel estimate (x, P) in current coordinates (theta, theta_dot, i1, i2): the
+    currents from eq. (13), the covariance through its Jacobian T (linear.flux_to_current_transform)."""
+    y, C = flux_state_output_with_jacobian(x, model, circuit, segments)
+    T = flux_to_current_transform(C)
+    return np.array([x[0], x[1], y[1], y[2]]), np.dot(np.dot(T, P), T.T)
 
 
 class BeamEstimator:
@@ -83,6 +93,9 @@ class BeamEstimator:
             return x + dt * np.asarray(model.derivative(xs, us)), eye + dt * A
 
         self.filter = ExtendedKalmanFilter(propagate, model.output_with_jacobian, *sampled_noise(Q, design.R, dt), x0, P0)
+        if self._to_design is not None:     # loaded (or compiled) now, not in the first sample
+            self._to_current = flux_to_current_estimate.compiled()
+            self._to_current(self.filter.x, self.filter.P, *self._model_tuples())
 
     def _input(self, command) -> np.ndarray:
         return np.asarray(command, float) - self._command_offset
@@ -101,11 +114,12 @@ class BeamEstimator:
         """Second half of `step`: correct with the measurement of this sample."""
         return self._in_design_coordinates(self.filter.correct(np.asarray(measurement, float)))
 
+    def _model_tuples(self):
+        model = self._to_design
+        return model.constants, model.circuit.constants, model.circuit.segments
+
     def _in_design_coordinates(self, est: Estimate) -> Estimate:
         if self._to_design is None:
             return est
-        # flux states -> (theta, theta_dot, i1, i2): y rows of the model are (theta, i1, i2)
-        x = est.state
-        y, C = self._to_design.output_with_jacobian(x)
-        T = flux_to_current_transform(C)
-        return Estimate(np.array([x[0], x[1], y[1], y[2]]), T.dot(est.covariance).dot(T.T), est.innovation, est.nis)
+        x, P = self._to_current(est.state, est.covariance, *self._model_tuples())
+        return Estimate(x, P, est.innovation, est.nis)

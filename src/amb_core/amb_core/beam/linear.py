@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..amplifier import AmplifierMode
+from ..compiled import jitable
 from .models import ANGLE_STATE_NAMES, FLUX_STATE_NAMES, AngleStateModel, FluxStateModel
 from .rig import BeamRig
 
@@ -85,14 +86,12 @@ def flux_to_current_coordinates(model: FluxStateModel, x_op) -> np.ndarray:
     return flux_to_current_transform(model.output_jacobian(x_op))
 
 
-_EYE4 = np.eye(4)
-
-
+@jitable
 def flux_to_current_transform(output_jacobian) -> np.ndarray:
     """The T of `flux_to_current_coordinates` from the flux-state model's output Jacobian
-    dy/dx (rows theta, i1, i2) at the point. The EKFs call it every sample: copying a stored
-    identity costs 0.2 us against 1.1 us for np.eye(4) (measured)."""
-    T = _EYE4.copy()
+    dy/dx (rows theta, i1, i2) at the point. The EKFs run it every sample, compiled
+    (beam.estimation)."""
+    T = np.eye(4)
     T[2:, :] = output_jacobian[1:, :]
     return T
 

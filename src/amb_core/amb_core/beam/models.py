@@ -6,9 +6,9 @@ Phi1, Phi2). `AngleStateModel` is the process model of configuration (a), where 
 currents are inputs: x = (theta, theta_dot).
 
 Both take a magnetic circuit (saturating or ideal iron), so the "saturation" and "classical"
-EKFs and the plant share one set of equations. Inner loops are plain Python floats: these run
-once per RK4 stage in the plant, which is the hot path of every simulation, and once or twice
-per EKF sample. The per-sample functions turn a numpy state into Python floats first
+EKFs and the plant share one set of equations. The derivatives are module functions marked
+jitable: the plant's compiled sample (plant.py, amb_core.compiled) runs the same code. In
+Python they work on plain floats: they run once or twice per EKF sample. The per-sample functions turn a numpy state into Python floats first
 (`_floats`; the derivatives, called per RK4 stage, leave that to their caller): arithmetic on
 numpy float64 scalars gives the same IEEE results but costs several times as much per
 operation (output_with_jacobian: 4.4 us on numpy scalars, 2.8 us after tolist(), measured).
@@ -20,15 +20,12 @@ import numpy as np
 from ..amplifier import (AmplifierMode, current_reference_slope, limited_current_reference, limited_voltage,
                          limited_voltage_slope)
 from ..bh_curve import MU0
-from .rig import BeamRig
+from ..compiled import jitable
+from ..magnetics import coil_current, coil_current_partials, coil_flux_density
+from .rig import BeamRig, air_gaps
 
 FLUX_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]")
 ANGLE_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]")
-
-
-# dy/dx of FluxStateModel without its state-dependent entries: copying it and setting four
-# entries costs 0.5 us against 1.3 us for np.array of the nested rows (measured)
-_OUTPUT_JACOBIAN_PATTERN = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
 
 
 def _floats(v):
@@ -49,14 +46,87 @@ def bias_flux(rig: BeamRig) -> float:
     return pole_fluxes(rig, rig.circuit(saturating=True), 0.0, (rig.bias_current, rig.bias_current))[0]
 
 
-class FluxStateModel:
-    """x = (theta, theta_dot, Phi1, Phi2); u = coil current references [A] (current amplifier)
-    or coil voltages [V] (voltage amplifier); y = (theta, i1, i2).
+@jitable
+def flux_state_derivative_with_coils(x, held, model, circuit, segments):
+    """(dx/dt, coil currents, coil voltages) of FluxStateModel at x for the amplifier input
+    `held` (FluxStateModel.held_input); `model` is FluxStateModel.constants, `circuit` and
+    `segments` those of the magnetic circuit (amb_core.magnetics).
 
     theta_ddot = r (Phi2^2 - Phi1^2) / (mu0 S J)    eqs. (8), (11b)
     Phi_k_dot  = (u_k - R i_k) / N                  eq. (12), u_k the amplifier output voltage
-    i_k        = i(Phi_k, l_k)                      eq. (13), l1 = l0 + r theta, l2 = l0 - r theta
+    i_k        = i(Phi_k, l_k)                      eq. (13)
     """
+    torque_per_flux2, inv_turns, kc, udc, res, current_loop, nominal_gap, arm_length = model
+    theta, theta_dot, phi1, phi2 = x[0], x[1], x[2], x[3]
+    l1, l2 = air_gaps(theta, nominal_gap, arm_length)
+    i1 = coil_current(phi1, l1, circuit, segments)
+    i2 = coil_current(phi2, l2, circuit, segments)
+    if current_loop:                # u = K_c (i_r - i) with the eq. (11) limit
+        v1 = limited_voltage(kc * (held[0] - i1), udc)
+        v2 = limited_voltage(kc * (held[1] - i2), udc)
+    else:                           # the (limited) commanded voltages
+        v1, v2 = held[0], held[1]
+    return ([theta_dot,
+             torque_per_flux2 * (phi2 * phi2 - phi1 * phi1),
+             (v1 - res * i1) * inv_turns,
+             (v2 - res * i2) * inv_turns],
+            (i1, i2), (v1, v2))
+
+
+@jitable
+def flux_state_rate(x, args):
+    """dx/dt of FluxStateModel for integration.rk4, args = (held, model, circuit, segments)."""
+    held, model, circuit, segments = args
+    return flux_state_derivative_with_coils(x, held, model, circuit, segments)[0]
+
+
+@jitable
+def flux_state_currents(x, model, circuit, segments):
+    """Coil currents (i1, i2) of a FluxStateModel state, eq. (13)."""
+    l1, l2 = air_gaps(x[0], model[6], model[7])
+    return coil_current(x[2], l1, circuit, segments), coil_current(x[3], l2, circuit, segments)
+
+
+@jitable
+def flux_state_output_with_jacobian(x, model, circuit, segments):
+    """(y, dy/dx) of FluxStateModel at x, y = (theta, i1, i2), from one evaluation of eq. (13)
+    per coil (the EKF needs both)."""
+    arm_length = model[7]
+    l1, l2 = air_gaps(x[0], model[6], arm_length)
+    i1, d1_dphi, d1_dl = coil_current_partials(x[2], l1, circuit, segments)
+    i2, d2_dphi, d2_dl = coil_current_partials(x[3], l2, circuit, segments)
+    C = np.zeros((3, 4))     # rows theta, i1, i2
+    C[0, 0] = 1.0
+    C[1, 0], C[1, 2] = d1_dl * arm_length, d1_dphi
+    C[2, 0], C[2, 3] = -d2_dl * arm_length, d2_dphi
+    return np.array([x[0], i1, i2]), C
+
+
+@jitable
+def angle_state_derivative(x, currents, model, circuit, segments):
+    """dx/dt of AngleStateModel at x for the realised coil currents; `model` is
+    AngleStateModel.constants = (r S / (mu0 J), l0, r).
+
+    theta_ddot = r S (B2(i2, l2)^2 - B1(i1, l1)^2) / (mu0 J)   eqs. (3), (4), (8)
+    """
+    k, nominal_gap, arm_length = model
+    l1, l2 = air_gaps(x[0], nominal_gap, arm_length)
+    b1 = coil_flux_density(currents[0], l1, circuit, segments)
+    b2 = coil_flux_density(currents[1], l2, circuit, segments)
+    return [x[1], k * (b2 * b2 - b1 * b1)]
+
+
+@jitable
+def angle_state_rate(x, args):
+    """dx/dt of AngleStateModel for integration.rk4, args = (currents, model, circuit, segments)."""
+    currents, model, circuit, segments = args
+    return angle_state_derivative(x, currents, model, circuit, segments)
+
+
+class FluxStateModel:
+    """x = (theta, theta_dot, Phi1, Phi2); u = coil current references [A] (current amplifier)
+    or coil voltages [V] (voltage amplifier); y = (theta, i1, i2). The dynamics, eqs. (8),
+    (11b), (12), (13): flux_state_derivative_with_coils."""
 
     state_names = FLUX_STATE_NAMES
     output_names = ("theta[rad]", "current_1[A]", "current_2[A]")
@@ -74,6 +144,9 @@ class FluxStateModel:
         self._i_lo, self._i_hi = rig.current_range
         # compared once: an AmplifierMode member lookup costs 0.1 us (Python 3.11), per RK4 stage
         self._current_loop = amplifier is AmplifierMode.CURRENT
+        # what flux_state_derivative_with_coils takes: the model as a tuple (amb_core.compiled)
+        self.constants = (self._torque_per_flux2, self._inv_turns, self._kc, self._udc, self._res, self._current_loop,
+                          float(rig.nominal_gap), float(rig.arm_length))
 
     def held_input(self, u) -> tuple[float, float]:
         """The part of the amplifier law that depends on the command alone, constant while a
@@ -86,8 +159,7 @@ class FluxStateModel:
         return limited_voltage(u[0], self._udc), limited_voltage(u[1], self._udc)
 
     def currents(self, x) -> tuple[float, float]:
-        l1, l2 = self.rig.gaps(x[0])
-        return self.circuit.current(x[2], l1), self.circuit.current(x[3], l2)
+        return flux_state_currents(x, self.constants, self.circuit.constants, self.circuit.segments)
 
     def derivative(self, x, u) -> list[float]:
         return self.derivative_held(x, self.held_input(u))
@@ -100,22 +172,7 @@ class FluxStateModel:
         """(dx/dt, coil currents, coil voltages) at x for the amplifier input `held_input(u)`:
         the plant records the currents and voltages of the state it integrates from without
         evaluating the circuit again."""
-        theta, theta_dot, phi1, phi2 = x
-        l1, l2 = self.rig.gaps(theta)
-        current = self.circuit.current
-        i1 = current(phi1, l1)
-        i2 = current(phi2, l2)
-        if self._current_loop:          # u = K_c (i_r - i) with the eq. (11) limit
-            v1 = limited_voltage(self._kc * (held[0] - i1), self._udc)
-            v2 = limited_voltage(self._kc * (held[1] - i2), self._udc)
-        else:                           # the (limited) commanded voltages
-            v1, v2 = held
-        res, inv_turns = self._res, self._inv_turns
-        return ([theta_dot,
-                 self._torque_per_flux2 * (phi2 * phi2 - phi1 * phi1),
-                 (v1 - res * i1) * inv_turns,
-                 (v2 - res * i2) * inv_turns],
-                (i1, i2), (v1, v2))
+        return flux_state_derivative_with_coils(x, held, self.constants, self.circuit.constants, self.circuit.segments)
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         """(df/dx, df/du) at (x, u), analytic."""
@@ -150,16 +207,8 @@ class FluxStateModel:
         return self.output_with_jacobian(x)[1]
 
     def output_with_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """(y, dy/dx) at x from one evaluation of eq. (13) per coil (the EKF needs both)."""
-        theta, _, phi1, phi2 = _floats(x)
-        r = self.rig.arm_length
-        l1, l2 = self.rig.gaps(theta)
-        i1, d1_dphi, d1_dl = self.circuit.current_partials(phi1, l1)
-        i2, d2_dphi, d2_dl = self.circuit.current_partials(phi2, l2)
-        C = _OUTPUT_JACOBIAN_PATTERN.copy()     # rows theta, i1, i2
-        C[1, 0], C[1, 2] = d1_dl * r, d1_dphi
-        C[2, 0], C[2, 3] = -d2_dl * r, d2_dphi
-        return np.array([theta, i1, i2]), C
+        """(y, dy/dx) at x (flux_state_output_with_jacobian)."""
+        return flux_state_output_with_jacobian(_floats(x), self.constants, self.circuit.constants, self.circuit.segments)
 
     def equilibrium(self, theta: float, currents: tuple[float, float]) -> list[float]:
         """State at rest at angle theta with the given coil currents (eq. (3))."""
@@ -168,10 +217,8 @@ class FluxStateModel:
 
 class AngleStateModel:
     """x = (theta, theta_dot); u = coil current references (i1, i2) [A], realised exactly within
-    the amplifier's current range; y = theta.
-
-    theta_ddot = r S (B2(i2, l2)^2 - B1(i1, l1)^2) / (mu0 J)   eqs. (3), (4), (8)
-    """
+    the amplifier's current range; y = theta. The dynamics, eqs. (3), (4), (8):
+    angle_state_derivative."""
 
     state_names = ANGLE_STATE_NAMES
     output_names = ("theta[rad]",)
@@ -180,6 +227,7 @@ class AngleStateModel:
         self.rig, self.circuit = rig, circuit
         self._k = rig.arm_length * rig.magnet.pole_area / (MU0 * rig.inertia)
         self._i_lo, self._i_hi = rig.current_range
+        self.constants = (self._k, float(rig.nominal_gap), float(rig.arm_length))   # for angle_state_derivative
 
     def realised_currents(self, u) -> tuple[float, float]:
         return (limited_current_reference(u[0], self._i_lo, self._i_hi),
@@ -194,12 +242,7 @@ class AngleStateModel:
     def derivative_held(self, x, currents) -> list[float]:
         """dx/dt at x for the coil currents `realised_currents(u)`: the plant evaluates those
         once per sample rather than in each of its 16 RK4 stages."""
-        theta, theta_dot = x
-        l1, l2 = self.rig.gaps(theta)
-        i1, i2 = currents
-        b1 = self.circuit.flux_density(i1, l1)
-        b2 = self.circuit.flux_density(i2, l2)
-        return [theta_dot, self._k * (b2 * b2 - b1 * b1)]
+        return angle_state_derivative(x, currents, self.constants, self.circuit.constants, self.circuit.segments)
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         x, u = _floats(x), _floats(u)

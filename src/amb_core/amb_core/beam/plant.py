@@ -3,14 +3,19 @@ zero-order-hold command, touchdown stops at +-theta_0, and the sensor readings o
 
 The true state is always x = (theta, theta_dot, Phi1, Phi2). With an ideal current source the
 fluxes follow the commanded currents instantly (eq. (3)) and only (theta, theta_dot) integrate.
+
+A sample's RK4 substeps run as a compiled kernel (amb_core.compiled) of the models' own
+derivatives and integration.rk4: the plant's step is on the node graph's critical path.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from ..amplifier import AmplifierMode
+from ..compiled import jitable, kernel
 from ..integration import rk4
-from .models import FLUX_STATE_NAMES, AngleStateModel, FluxStateModel, pole_fluxes
+from .models import (FLUX_STATE_NAMES, AngleStateModel, FluxStateModel, angle_state_rate, flux_state_currents,
+                     flux_state_derivative_with_coils, flux_state_rate, pole_fluxes)
 from .rig import BeamRig
 
 
@@ -27,6 +32,54 @@ class BeamSample:
     voltages: tuple[float, float]       # mean coil voltage over the previous sample [V]
 
 
+@jitable
+def touchdown_stop(x, stops):
+    """Touchdown stops at +-theta_0: clamp the angle and reverse (restitution) the velocity.
+    Unipolar converters: a coil current (so its flux) that reaches zero stays there.
+    stops = (unipolar, theta_0, restitution); x is changed in place and returned."""
+    unipolar, limit, restitution = stops
+    if unipolar and len(x) == 4:
+        if x[2] < 0.0:             # -0.0 and nan stay as they are
+            x[2] = 0.0
+        if x[3] < 0.0:
+            x[3] = 0.0
+    if x[0] > limit:
+        x[0] = limit
+        if x[1] > 0.0:
+            x[1] = -restitution * x[1]
+    elif x[0] < -limit:
+        x[0] = -limit
+        if x[1] < 0.0:
+            x[1] = -restitution * x[1]
+    return x
+
+
+@kernel
+def flux_state_sample(state, held, h, substeps, model, circuit, segments, stops):
+    """One sample of FluxStateModel: (state, mean coil voltages, coil currents) after `substeps`
+    RK4 steps of h with the amplifier input `held`."""
+    x = [state[0], state[1], state[2], state[3]]
+    args = (held, model, circuit, segments)
+    v1_sum = v2_sum = 0.0
+    for _ in range(substeps):
+        k1, _, v = flux_state_derivative_with_coils(x, held, model, circuit, segments)
+        v1_sum += v[0]
+        v2_sum += v[1]
+        x = touchdown_stop(rk4(flux_state_rate, x, args, h, k1), stops)
+    return ((x[0], x[1], x[2], x[3]), (v1_sum / substeps, v2_sum / substeps),
+            flux_state_currents(x, model, circuit, segments))
+
+
+@kernel
+def angle_state_sample(state, currents, h, substeps, model, circuit, segments, stops):
+    """One sample of AngleStateModel: (theta, theta_dot) after `substeps` RK4 steps of h."""
+    x = [state[0], state[1]]
+    args = (currents, model, circuit, segments)
+    for _ in range(substeps):
+        x = touchdown_stop(rk4(angle_state_rate, x, args, h, angle_state_rate(x, args)), stops)
+    return x[0], x[1]
+
+
 class BeamPlant:
     state_names = FLUX_STATE_NAMES
 
@@ -41,13 +94,15 @@ class BeamPlant:
             self._flux_model = None
         else:
             self._flux_model = FluxStateModel(rig, self.circuit, amplifier)
+        self._stops = (bool(rig.unipolar), float(rig.touchdown_angle), float(rig.touchdown_restitution))
+        self._pole_area = rig.magnet.pole_area
+        # loaded (or compiled) and run once now, not in the first sample
+        self._sample = (angle_state_sample if self._flux_model is None else flux_state_sample).compiled()
+        self.state = [0.0, 0.0, 0.0, 0.0]
+        self.step((0.0, 0.0))
         self.state = [0.0, 0.0, 0.0, 0.0]
         self._voltages = (0.0, 0.0)
         self._currents = (0.0, 0.0)
-        # read once: _stop runs after every RK4 substep; without the lookups through the rig
-        # and the max() calls it takes 0.13 us instead of 0.39 us (measured)
-        self._unipolar, self._limit = rig.unipolar, rig.touchdown_angle
-        self._restitution, self._pole_area = rig.touchdown_restitution, rig.magnet.pole_area
 
     def reset(self, theta: float, theta_dot: float = 0.0) -> None:
         """At angle theta with both coils carrying the bias current i0 (the amplifiers already on)."""
@@ -57,59 +112,30 @@ class BeamPlant:
         r = self.rig.coil_resistance
         self._voltages = (r * i0, r * i0)
 
-    def _stop(self, x: list[float]) -> list[float]:
-        """Touchdown stops at +-theta_0: clamp the angle and reverse (restitution) the velocity.
-        Unipolar converters: a coil current (so its flux) that reaches zero stays there."""
-        if self._unipolar and len(x) == 4:
-            if x[2] < 0.0:             # max(x, 0.0) without the call; -0.0 and nan stay as they are
-                x[2] = 0.0
-            if x[3] < 0.0:
-                x[3] = 0.0
-        limit = self._limit
-        if x[0] > limit:
-            x[0] = limit
-            if x[1] > 0.0:
-                x[1] = -self._restitution * x[1]
-        elif x[0] < -limit:
-            x[0] = -limit
-            if x[1] < 0.0:
-                x[1] = -self._restitution * x[1]
-        return x
-
     def step(self, command) -> None:
         """Apply `command` (current references [A] or voltages [V]) for one sample time."""
         u = (float(command[0]), float(command[1]))
         h = self.sample_time / self.substeps
-        x = self.state
         if self._flux_model is None:
             self._step_ideal_source(u, h)
             return
         model = self._flux_model
-        held = model.held_input(u)
-        f, stop = model.derivative_held, self._stop
-        v1_sum = v2_sum = 0.0
-        for _ in range(self.substeps):
-            k1, _, (v1, v2) = model.derivative_with_coils(x, held)
-            v1_sum += v1
-            v2_sum += v2
-            x = stop(rk4(f, x, held, h, k1))
-        self.state = x
-        self._voltages = (v1_sum / self.substeps, v2_sum / self.substeps)
-        self._currents = model.currents(x)
+        x, self._voltages, self._currents = self._sample(
+            tuple(self.state), model.held_input(u), h, self.substeps, model.constants, self.circuit.constants,
+            self.circuit.segments, self._stops)
+        self.state = list(x)
 
     def _step_ideal_source(self, u, h) -> None:
         model = self._angle_model
         phi_start = self.state[2:]
-        x = self.state[:2]
         currents = model.realised_currents(u)
-        f, stop = model.derivative_held, self._stop
-        for _ in range(self.substeps):
-            x = stop(rk4(f, x, currents, h, f(x, currents)))
+        x = self._sample(tuple(self.state[:2]), currents, h, self.substeps, model.constants, self.circuit.constants,
+                         self.circuit.segments, self._stops)
         phi1, phi2 = model.fluxes(x[0], u)
-        n, r = self.rig.magnet.turns, self.rig.coil_resistance
+        turns, r = self.rig.magnet.turns, self.rig.coil_resistance
         i1, i2 = currents
-        self._voltages = (n * (phi1 - phi_start[0]) / self.sample_time + r * i1,
-                          n * (phi2 - phi_start[1]) / self.sample_time + r * i2)
+        self._voltages = (turns * (phi1 - phi_start[0]) / self.sample_time + r * i1,
+                          turns * (phi2 - phi_start[1]) / self.sample_time + r * i2)
         self._currents = (i1, i2)
         self.state = [x[0], x[1], phi1, phi2]
 

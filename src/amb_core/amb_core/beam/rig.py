@@ -5,8 +5,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..bh_curve import BHCurve
+from ..compiled import jitable
 from ..config import ConfigError, load_yaml
 from ..magnetics import Electromagnet, IdealIronCircuit, SaturatingCircuit, inductance
+
+
+@jitable
+def air_gaps(theta: float, nominal_gap: float, arm_length: float) -> tuple[float, float]:
+    """Air gaps (l1, l2) = (l0 + r theta, l0 - r theta) of coils 1 and 2 at beam angle theta."""
+    d = arm_length * theta
+    return nominal_gap + d, nominal_gap - d
 
 
 @dataclass(frozen=True)
@@ -34,9 +42,7 @@ class BeamRig:
     source: str = ""
 
     def gaps(self, theta: float) -> tuple[float, float]:
-        """Air gaps (l1, l2) = (l0 + r theta, l0 - r theta)."""
-        d = self.arm_length * theta
-        return self.nominal_gap + d, self.nominal_gap - d
+        return air_gaps(theta, self.nominal_gap, self.arm_length)
 
     @property
     def current_range(self) -> tuple[float, float]:

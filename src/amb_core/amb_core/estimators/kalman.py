@@ -10,13 +10,16 @@ point (eq. (21)'s (I - K C) P does not).
 Speed: the correction lies on the node graph's critical path, so the EKF does the part of it
 that does not need the measurement (gain, P[k|k]) in `predict`, which the node runs while the
 plant integrates. The matrices are 1x1 to 4x4, so every numpy call costs its fixed overhead,
-not its arithmetic. Hence LAPACK's dposv (factorise and solve in one call) and dpotrs (solve
-with that factor) through scipy's thin wrappers instead of np.linalg.cholesky +
-np.linalg.solve, whose Python-level checks and error-state handling cost 4-6 and 6-7 us per
-call against 1.4-2 us for dposv on this machine (3x3 S); scipy's cho_factor/cho_solve wrap the
-same routines behind argument checks of 5-9 and 7-13 us. And ndarray.dot rather than the @
-operator: on 4x4 operands dot took 0.4-1.1 us against 0.85-2 us for matmul (numpy 2.4;
-bench/beam_step_cost.py times the filter).
+not its arithmetic. Hence LAPACK's dposv (factorise and solve in one call) through scipy's thin
+wrapper instead of np.linalg.cholesky + np.linalg.solve, whose Python-level checks and
+error-state handling cost 4-6 and 6-7 us per call against 1.4-2 us for dposv on this machine
+(3x3 S); scipy's cho_factor/cho_solve wrap the same routines behind argument checks of 5-9 and
+7-13 us. And ndarray.dot rather than the @ operator: on 4x4 operands dot took 0.4-1.1 us
+against 0.85-2 us for matmul (numpy 2.4; bench/beam_step_cost.py times the filter). What is
+left for the measurement, the correction itself, is one compiled kernel (amb_core.compiled):
+the beam EKFs' whole correction with their map to current coordinates (another kernel,
+beam.estimation) took 21-24 us as numpy calls and 14-16 us as kernels (beam_step_cost.py,
+current4 and voltage).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
 linearised estimator of paper 000 §4), in deviations from an operating point.
@@ -26,7 +29,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg.lapack import dposv, dpotrs
+from scipy.linalg.lapack import dposv
+
+from ..compiled import jitable, kernel
 
 
 class Estimate(NamedTuple):
@@ -52,6 +57,36 @@ class _PredictCorrect:
         return self.correct(y)         # clears _first
 
 
+@jitable
+def cholesky_solve(factor, b):
+    """S^-1 b from the lower triangle L of S = L L^T (dposv's factor; its upper triangle is not
+    part of L): forward, then back substitution. Written out, not LAPACK's dpotrs: a compiled
+    kernel cannot call scipy's wrapper, and for the 1 to 3 rows of S the loops are a handful of
+    operations."""
+    n = b.shape[0]
+    z = np.empty(n)
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= factor[i, j] * z[j]
+        z[i] = s / factor[i, i]
+    w = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        s = z[i]
+        for j in range(i + 1, n):
+            s -= factor[j, i] * w[j]
+        w[i] = s / factor[i, i]
+    return w
+
+
+@kernel
+def kalman_correction(x, y, y_hat, K, factor):
+    """(x[k|k], innovation e, NIS e^T S^-1 e) of eq. (19) from the prediction x[k|k-1], the
+    measurement y, its prediction y_hat, the gain K of eq. (20) and the Cholesky factor of S."""
+    e = y - y_hat
+    return x + np.dot(K, e), e, np.dot(e, cholesky_solve(factor, e))
+
+
 class ExtendedKalmanFilter(_PredictCorrect):
     """The correction's gain K and posterior covariance P[k|k] depend on x[k|k-1] and P[k|k-1]
     only, not on the measurement: `predict` computes them right away (`_measurement_update`), so
@@ -67,6 +102,12 @@ class ExtendedKalmanFilter(_PredictCorrect):
         self.P = np.array(P0, dtype=float)
         self._eye = np.eye(self.x.size)
         self._update = None             # _measurement_update() of the current (x, P), once computed
+        # load (or compile) the kernel now, not in the first sample, for arrays laid out as
+        # _measurement_update makes them (the gain from dposv's solution, its factor as returned)
+        self._correction = kalman_correction.compiled()
+        m = self.Rd.shape[0]
+        factor, KT, _ = dposv(np.eye(m), np.zeros((m, self.x.size)), lower=1)
+        self._correction(self.x, np.zeros(m), np.zeros(m), KT.T, factor)
 
     def predict(self, u_prev) -> None:
         """x[k|k-1], P[k|k-1] from x[k-1|k-1] and the command held over the sample, eqs. (17)-(18),
@@ -102,11 +143,9 @@ class ExtendedKalmanFilter(_PredictCorrect):
             update = self._measurement_update()
         self._update = None
         _, _, y_hat, K, chol, P = update
-        e = np.asarray(y, dtype=float) - y_hat
-        self.x = self.x + K.dot(e)
+        self.x, e, nis = self._correction(self.x, np.asarray(y, dtype=float), y_hat, K, chol)
         self.P = P
-        Se, _ = dpotrs(chol, e, lower=1)                           # S^-1 e with the factor of S
-        return Estimate(self.x.copy(), self.P.copy(), e, float(e.dot(Se)))
+        return Estimate(self.x.copy(), P.copy(), e, nis)
 
 
 class SteadyStateKalmanFilter(_PredictCorrect):

@@ -1,0 +1,68 @@
+"""Compiled kernels for the loops on the node graph's critical path (numba).
+
+A formula is written once, as a plain Python function of floats and tuples marked `jitable`:
+Python callers run it as it is (Python floats are the fastest there, see beam/models.py), and a
+`kernel` that calls it compiles it in. A kernel is an entry point that runs a whole sample (the
+plant's RK4 substeps) in machine code: on this machine the beam plant's sample took 105-112 us
+in Python after the process had slept 0.8 ms, as it does between samples in the graph, and
+31-33 us as a kernel (62 against 8-9 us back to back), with bit-identical results.
+
+Kernels take tuples, not arrays or named tuples: numba unboxes a tuple of floats cheaply, a
+named tuple argument cost 4 us per call (measured). They are cached on disk (`cache=True`), so a process
+loads them in about 0.3 s instead of compiling them for seconds.
+
+numba invalidates a cached kernel only when the file that defines the kernel changes, not when
+a jitable function it compiled in from another file does. So the cache lives in a directory
+named by a hash of every source file of amb_core: any change to the package compiles afresh.
+NUMBA_CACHE_DIR, when set, wins (and then that guarantee is the user's).
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent
+_unregistered = []      # jitable functions not yet made known to numba
+
+
+def jitable(fn):
+    """Mark a plain Python function as compilable into kernels; Python callers get it unchanged."""
+    _unregistered.append(fn)
+    return fn
+
+
+class kernel:
+    """A function compiled with numba (nopython, cached) when `compiled()` is first asked for.
+    numba is imported only then: it takes about 0.5 s to import here, which a process that never
+    runs a kernel (controller, recorder, the CLI's design commands) should not pay."""
+
+    def __init__(self, fn):
+        self.py_func = fn           # the Python original, as numba's dispatchers name it
+        self.__doc__, self.__name__ = fn.__doc__, fn.__name__
+        self._dispatcher = None
+
+    def compiled(self):
+        """The compiled function: loaded from the disk cache, or compiled and cached."""
+        if self._dispatcher is None:
+            import numba
+            from numba.extending import register_jitable
+            if not os.environ.get("NUMBA_CACHE_DIR"):
+                numba.config.CACHE_DIR = str(kernel_cache_dir())   # read as a cached function is made
+            while _unregistered:
+                register_jitable(_unregistered.pop())
+            self._dispatcher = numba.njit(cache=True)(self.py_func)
+        return self._dispatcher
+
+
+def kernel_cache_dir() -> Path:
+    """__pycache__/numba-<hash of the package's sources> in the package, or in the user's cache
+    directory where the package is not writable (a system install)."""
+    digest = hashlib.sha256()
+    for path in sorted(PACKAGE.rglob("*.py")):
+        digest.update(path.relative_to(PACKAGE).as_posix().encode())
+        digest.update(path.read_bytes())
+    name = f"numba-{digest.hexdigest()[:16]}"
+    if os.access(PACKAGE, os.W_OK):
+        return PACKAGE / "__pycache__" / name
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "amb_hil" / name
