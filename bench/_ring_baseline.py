@@ -4,21 +4,31 @@ plus one raw subscriber on every topic standing in for the recorder. No physics,
 Scheduling as in the real graph: the sink at the recorder's niceness, the ring roles at
 PRIORITY (SCHED_FIFO; 0 or absent: ordinary), as `realtime_priority` sets it for the nodes.
 
-    python bench/_ring_baseline.py ROLE STEPS NAMESPACE [PRIORITY]
+    python bench/_ring_baseline.py ROLE STEPS NAMESPACE [PRIORITY [RATE_HZ TICK_SPIN [TRACE_DIR]]]
     ROLE: plant | estimator | controller | sink
 The plant role prints "steps_per_s <value> stalls <count>" when done; the plant, estimator and
 controller roles print "turnaround_p50_us <value>", measured as the real nodes measure theirs
-(amb_ros.graph_node: input callback to the return of the answering publish). Like the real plant it
+(amb_ros.graph_node: input callback to the return of the answering publish).
+With RATE_HZ > 0 the ring is free-running, as `amb-hil run --rate-hz` runs the graph: the plant
+ticks in a thread of its own (one priority above the others under SCHED_FIFO) with the real
+plant's wait (amb_core.timing.wait_until, polling the last TICK_SPIN s) and counts (LoopTiming),
+and prints "free <key> <value> ..." with LoopTiming's summary; the estimator answers a sample as
+soon as its sensors are in.
+With TRACE_DIR the ring roles write stage marks there as the real nodes do (amb_ros.stage_trace,
+under the real nodes' names, so amb_bringup.stage_report lines them up the same way). Like the real plant it
 publishes sample k again when its command has not come within STALL_S (a ring under SCHED_FIFO
 on two cores was seen to lose a message and hang), and the estimator answers a repeated sample
 again, so a lost message costs the baseline what it costs the real graph.
 """
 from __future__ import annotations
 
+import os
 import signal
 import statistics
 import sys
+import threading
 import time
+from pathlib import Path
 
 import rclpy
 from rclpy.experimental import EventsExecutor
@@ -26,10 +36,13 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from amb_bringup.recorder import DEFAULT_NICENESS
+from amb_bringup.stage_report import TRACE_SUFFIX
+from amb_core.timing import LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
 from amb_ros.messages import fill, stamp
 from amb_ros.qos import GRAPH_QOS
 from amb_ros.scheduling import lower_process_priority, make_process_realtime
+from amb_ros.stage_trace import stage_trace
 from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
 
 DT = 20e-6
@@ -39,6 +52,17 @@ STALL_S = 0.2    # the real plant's stall_timeout
 def main() -> int:
     role, steps, ns = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     priority = int(sys.argv[4]) if len(sys.argv) > 4 else 0
+    rate_hz = float(sys.argv[5]) if len(sys.argv) > 5 else 0.0
+    tick_spin = float(sys.argv[6]) if len(sys.argv) > 6 else 0.0
+    trace_dir = sys.argv[7] if len(sys.argv) > 7 else ""
+    real_name = {"plant": "plant_sim", "estimator": "estimator", "controller": "controller"}.get(role)
+    trace = stage_trace(str(Path(trace_dir) / f"{real_name}{TRACE_SUFFIX}") if trace_dir and real_name else "",
+                        real_name or role)
+
+    def marked_publish(pub, name: str, msg, k: int) -> None:
+        trace.mark("publish_start", name, k)
+        pub.publish(msg)
+        trace.mark("publish_end", name, k)
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append(True))   # ended by bench/graph_ring.py
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
@@ -51,16 +75,19 @@ def main() -> int:
         clock = node.create_publisher(Clock, "/clock", GRAPH_QOS)
 
         def publish(k):   # the real plant's order: the estimator's inputs first
-            pubs["current"].publish(fill(amb_msg.CoilCurrent(current=[0.0, 0.0]), k, DT))
-            pubs["angle"].publish(fill(amb_msg.Angle(angle=[0.0]), k, DT))
-            pubs["voltage"].publish(fill(amb_msg.CoilVoltage(voltage=[0.0, 0.0]), k, DT))
-            pubs["flux_density"].publish(fill(amb_msg.FluxDensity(flux_density=[0.0, 0.0]), k, DT))
-            pubs["sim/true_state"].publish(fill(amb_msg.TrueState(state_names=["a"] * 6, state=[0.0] * 6), k, DT))
-            clock.publish(Clock(clock=stamp(k, DT)))
+            marked_publish(pubs["current"], "current", fill(amb_msg.CoilCurrent(current=[0.0, 0.0]), k, DT), k)
+            marked_publish(pubs["angle"], "angle", fill(amb_msg.Angle(angle=[0.0]), k, DT), k)
+            marked_publish(pubs["voltage"], "voltage", fill(amb_msg.CoilVoltage(voltage=[0.0, 0.0]), k, DT), k)
+            marked_publish(pubs["flux_density"], "flux_density",
+                           fill(amb_msg.FluxDensity(flux_density=[0.0, 0.0]), k, DT), k)
+            marked_publish(pubs["sim/true_state"], "sim/true_state",
+                           fill(amb_msg.TrueState(state_names=["a"] * 6, state=[0.0] * 6), k, DT), k)
+            marked_publish(clock, "/clock", Clock(clock=stamp(k, DT)), k)
             state["sent"] = time.monotonic()
 
         def on_command(msg):
             start = time.perf_counter()
+            trace.mark("in", "voltage_command", msg.step)
             if msg.step != state["k"]:
                 return
             if state["k"] == steps:
@@ -70,29 +97,67 @@ def main() -> int:
             publish(state["k"])
             turnarounds.append(time.perf_counter() - start)
 
-        node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"), on_command, GRAPH_QOS)
+        timing = LoopTiming(1.0 / rate_hz) if rate_hz else None
+        lock = threading.Lock()
+        sent_at: dict[int, float] = {}
+        latest = {"step": None}
+
+        def on_free_command(msg):
+            with lock:
+                sent = sent_at.pop(msg.step, None)
+                if sent is not None:
+                    timing.latency(time.monotonic() - sent)
+                if latest["step"] is None or msg.step > latest["step"]:
+                    latest["step"] = msg.step
+
+        def free_run():   # the real plant's tick loop (amb_plant_node.plant_sim.free_run) without the physics
+            if priority:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(min(99, priority + 1)))
+            period = 1.0 / rate_hz
+            last_tick = time.monotonic()
+            deadline = last_tick + period
+            while state["k"] < steps and not stop:
+                wait_until(deadline, tick_spin)
+                start, now = time.perf_counter(), time.monotonic()
+                deadline += period
+                with lock:
+                    timing.tick(now - last_tick, LoopTiming.outcome(latest["step"], state["k"]))
+                    state["k"] += 1
+                    sent_at[state["k"]] = time.monotonic()
+                last_tick = now
+                publish(state["k"])
+                turnarounds.append(time.perf_counter() - start)
+            state["done"] = True
+
+        node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"),
+                                 on_free_command if rate_hz else on_command, GRAPH_QOS)
         while pubs["angle"].get_subscription_count() < 2 or node.count_publishers(topic("voltage_command")) < 1:
             rclpy.spin_once(node, timeout_sec=0.05)
         time.sleep(0.5)
         run_start = time.perf_counter()
+        sent_at[0] = time.monotonic()
         publish(0)
     elif role == "estimator":
         pub = node.create_publisher(amb_msg.StateEstimate, topic("state_estimate"), GRAPH_QOS)
         seen = {"angle": set(), "current": set(), "command": set()}
 
         def estimate(k):
-            pub.publish(fill(amb_msg.StateEstimate(estimator="x", state_names=["a"] * 4, state=[0.0] * 4,
-                                                   covariance=[0.0] * 16, innovation=[0.0] * 3), k, DT))
+            marked_publish(pub, "state_estimate",
+                           fill(amb_msg.StateEstimate(estimator="x", state_names=["a"] * 4, state=[0.0] * 4,
+                                                      covariance=[0.0] * 16, innovation=[0.0] * 3), k, DT), k)
 
         def make(kind):
+            topic_name = "voltage_command" if kind == "command" else kind
+
             def cb(msg):
                 start = time.perf_counter()
+                trace.mark("in", topic_name, msg.step)
                 if kind == "angle" and msg.step < state["k"]:
                     estimate(msg.step)     # a repeated sample: answer it again
                     return
                 seen[kind].add(msg.step)
                 k = state["k"]
-                while k in seen["angle"] and k in seen["current"] and (k == 0 or k - 1 in seen["command"]):
+                while k in seen["angle"] and k in seen["current"] and (rate_hz or k == 0 or k - 1 in seen["command"]):
                     estimate(k)
                     turnarounds.append(time.perf_counter() - start)
                     k += 1
@@ -106,7 +171,8 @@ def main() -> int:
 
         def command(m):
             start = time.perf_counter()
-            pub.publish(fill(amb_msg.VoltageCommand(voltage=[4.0, 4.0]), m.step, DT))
+            trace.mark("in", "state_estimate", m.step)
+            marked_publish(pub, "voltage_command", fill(amb_msg.VoltageCommand(voltage=[4.0, 4.0]), m.step, DT), m.step)
             turnarounds.append(time.perf_counter() - start)
         node.create_subscription(amb_msg.StateEstimate, topic("state_estimate"), command, GRAPH_QOS)
     elif role == "sink":
@@ -125,10 +191,12 @@ def main() -> int:
         refused = make_process_realtime(priority)
         if refused:
             print(refused, file=sys.stderr)
+    if role == "plant" and rate_hz:
+        threading.Thread(target=free_run, name="ticks", daemon=True).start()
     deadline = time.monotonic() + 600
     while not state["done"] and not stop and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05 if role == "plant" else 0.1)
-        if role == "plant" and time.monotonic() - state["sent"] > STALL_S:
+        if role == "plant" and not rate_hz and time.monotonic() - state["sent"] > STALL_S:
             state["stalls"] += 1
             publish(state["k"])
         if role != "plant" and node.count_publishers(topic("angle")) == 0 and state.get("seen_plant"):
@@ -137,8 +205,11 @@ def main() -> int:
             state["seen_plant"] = True
     if role == "plant":
         print(f"steps_per_s {steps / (time.perf_counter() - run_start):.1f} stalls {state['stalls']}", flush=True)
+        if timing is not None:
+            print("free " + " ".join(f"{k} {v}" for k, v in timing.summary().items()), flush=True)
     if turnarounds:
         print(f"turnaround_p50_us {statistics.median(turnarounds) * 1e6:.1f}", flush=True)
+    trace.write()
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

@@ -9,15 +9,19 @@ processes at RT_PRIORITY, baseline and real alike), baseline and real alternatin
 2. real: `amb-hil run` of beam_voltage (ekf_saturation): plant_sim, estimator, controller and
    the recorder; steps/s as plant_sim reports it; messages lost, counted in the bag; each
    node's turnaround (input in to answer out), bare and real, and what of the sample period is
-   left for DDS delivery and wake-ups; then one more real run with the stage trace
-   (amb_bringup.stage_report): every computation, publish and hop of the ring;
+   left for DDS delivery and wake-ups; then one more run each, real and bare, with the stage
+   trace (amb_bringup.stage_report; the bare roles mark as the nodes do): every computation,
+   publish and hop of the ring, side by side;
 3. free-running at 1 kHz: ordinary, SCHED_FIFO, SCHED_FIFO with a polled tick (`--tick-spin`):
-   share of commands on time, period error, latency;
+   share of commands on time, period error, latency; each next to the bare ring free-running at
+   the same settings (its plant ticks as the real one does), which is what the middleware and
+   the machine allow with no work in the nodes;
 4. where the time goes (ordinary scheduling): real and bare processes swapped role by role
    (real plant with a bare estimator and controller, the reverse, the real nodes with a bare
    sink instead of the recorder), the combinations interleaved, REPEATS runs each, medians.
 
-    ./amb-hil bench            (or: python bench/graph_ring.py [steps] inside the environment)
+    ./amb-hil bench            (or: python bench/graph_ring.py [steps] [lockstep,free,mixed] inside
+                                the environment; each part prints as soon as it is done)
 """
 from __future__ import annotations
 
@@ -35,7 +39,7 @@ import yaml
 
 from amb_bringup.bag_runs import last_diagnostics, read_by_step
 from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, graph_environment, run_graph, write_params
-from amb_bringup.stage_report import format_stages, load_traces, stages
+from amb_bringup.stage_report import load_traces, stages
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 3
@@ -53,15 +57,18 @@ def printed(out: str, key: str) -> float:
     return float(out.split(key)[1].split()[0]) if key in out else float("nan")
 
 
-def baseline(steps: int, priority: int = 0) -> tuple[float, dict[str, float]]:
-    """The bare ring's samples/s and each bare role's median turnaround [us]."""
+def bare_ring(steps: int, priority: int = 0, rate_hz: float = 0.0, tick_spin: float = 0.0,
+              trace_dir: Path | None = None) -> dict[str, str]:
+    """One run of the bare ring (lockstep, or free-running at rate_hz; with trace_dir its stage
+    marks): what each role printed."""
     ns = f"/bench_{os.getpid()}"
     script = str(ROOT / "bench" / "_ring_baseline.py")
-    others = {role: subprocess.Popen([sys.executable, script, role, str(steps), ns, str(priority)], env=graph_environment(),
+    args = [str(steps), ns, str(priority), str(rate_hz), str(tick_spin), str(trace_dir or "")]
+    others = {role: subprocess.Popen([sys.executable, script, role, *args], env=graph_environment(),
                                      stdout=subprocess.PIPE, text=True)
               for role in ("sink", "controller", "estimator")}
     try:
-        out = subprocess.run([sys.executable, script, "plant", str(steps), ns, str(priority)], capture_output=True,
+        out = subprocess.run([sys.executable, script, "plant", *args], capture_output=True,
                              text=True, env=graph_environment(), timeout=900).stdout
     except subprocess.TimeoutExpired:
         out = ""
@@ -69,7 +76,21 @@ def baseline(steps: int, priority: int = 0) -> tuple[float, dict[str, float]]:
         stop_all(others.values())
     outs = {role: p.stdout.read() for role, p in others.items()}
     outs["plant"] = out
-    return printed(out, "steps_per_s"), {role: printed(outs[role], "turnaround_p50_us") for role in ROLES}
+    return outs
+
+
+def baseline(steps: int, priority: int = 0) -> tuple[float, dict[str, float]]:
+    """The bare ring's samples/s and each bare role's median turnaround [us]."""
+    outs = bare_ring(steps, priority)
+    return printed(outs["plant"], "steps_per_s"), {role: printed(outs[role], "turnaround_p50_us") for role in ROLES}
+
+
+def bare_free_running(steps: int, priority: int, tick_spin: float) -> dict[str, str]:
+    """The bare ring free-running at 1 kHz: the bare plant's LoopTiming summary."""
+    line = next((ln for ln in bare_ring(steps, priority, 1000.0, tick_spin)["plant"].splitlines()
+                 if ln.startswith("free ")), "free")
+    words = line.split()[1:]
+    return dict(zip(words[::2], words[1::2]))
 
 
 def stop_all(procs) -> None:
@@ -157,68 +178,114 @@ def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
     failure, _ = run_graph(scenario, "ekf_saturation", tmp / "traced.mcap", timeout_s=900, realtime_priority=priority,
                            trace_dir=trace_dir)
     traced_rate = float(plant_diagnostics(tmp / "traced.mcap").get("samples_per_s", "nan"))
+    bare_trace_dir = tmp / f"bare_trace_{priority}"
+    bare_traced_rate = printed(bare_ring(steps, priority, trace_dir=bare_trace_dir)["plant"], "steps_per_s")
     return {"bases": bases, "reals": reals, "lost": lost, "failure": "; ".join(failures),
             "scheduling": diagnostics.get("scheduling", "?"), "turnarounds": turnarounds,
-            "stages": stages(load_traces(trace_dir)),
-            "traced": f"{traced_rate:.0f} samples/s {failure or 'ok'}"}
+            "stages": stages(load_traces(trace_dir)), "bare_stages": stages(load_traces(bare_trace_dir)),
+            "traced": f"real {traced_rate:.0f}, bare {bare_traced_rate:.0f} samples/s; {failure or 'ok'}"}
 
 
-def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin: float) -> tuple[str, dict]:
+def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin: float) -> tuple[str, dict, dict]:
+    """The real graph free-running at 1 kHz, and the bare ring at the same settings just before."""
+    bare = bare_free_running(steps, priority, tick_spin)
     failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0,
                            realtime_priority=priority, tick_spin=tick_spin)
-    return failure, plant_diagnostics(tmp / "free.mcap")
+    return failure, plant_diagnostics(tmp / "free.mcap"), bare
+
+
+def number(value) -> str:
+    """A figure of a diagnostics dict (strings) for the table; '-' where there is none."""
+    try:
+        return f"{float(value):.4g}"
+    except (TypeError, ValueError):
+        return "-"
 
 
 def runs(values) -> str:
     return ", ".join(f"{v:.0f}" for v in values)
 
 
+PARTS = ("lockstep", "free", "mixed")
+
+
+def print_lockstep(label: str, r: dict, steps: int) -> None:
+    base, real = statistics.median(r["bases"]), statistics.median(r["reals"])
+    print(f"lockstep ring, {label} (nodes report: {r['scheduling']}), {steps} samples, "
+          f"median of {REPEATS} alternating runs each:")
+    print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s   runs: {runs(r['bases'])}")
+    print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   runs: {runs(r['reals'])}"
+          f"   {r['failure'] or 'ok'}")
+    print(f"  real / baseline                      {real / base:8.2f}")
+    print(f"  samples lost in the bags (7 topics)  {r['lost']:8d}")
+    print("  turnaround p50 [us] (input callback to answer published; median of the runs), "
+          "and the rest of the sample period (DDS delivery, wake-ups):")
+    for side, rate in (("baseline", base), ("real", real)):
+        medians = {role: statistics.median(v) for role, v in r["turnarounds"][side].items()}
+        period = 1e6 / rate
+        parts = "  ".join(f"{role} {v:6.0f}" for role, v in medians.items())
+        print(f"    {side:8s} {parts}   period {period:6.0f}   rest {period - sum(medians.values()):6.0f}")
+    print(f"  stages of one more run each, bare and real, with the stage trace ({r['traced']}), p50 [us]:")
+    print(stages_side_by_side(r["bare_stages"], r["stages"], indent="    "), flush=True)
+
+
+def stages_side_by_side(bare: list, real: list, indent: str) -> str:
+    """The stage rows of a bare and a real run by label (the bare ring marks under the real
+    nodes' names): p50 of each and the difference; '-' where one has no such row."""
+    bare_p50 = {row.label: row.p50_us for row in bare}
+    lines = [f"{indent}{'stage':64s} {'bare':>8s} {'real':>8s} {'real-bare':>9s}"]
+    for row in real:
+        b = bare_p50.get(row.label)
+        extra = f"{b:8.1f} {row.p50_us:8.1f} {row.p50_us - b:9.1f}" if b is not None else f"{'-':>8s} {row.p50_us:8.1f} {'-':>9s}"
+        lines.append(f"{indent}{row.label:64s} {extra}")
+    return "\n".join(lines)
+
+
+def print_free_running(label: str, failure: str, free: dict, bare: dict, steps: int) -> None:
+    print(f"free-running at 1 kHz, {label} (nodes report: {free.get('scheduling', '?')}), {steps} samples: "
+          f"{failure or 'ok'}; the bare ring at the same settings just before:")
+    print(f"  {'':34s} {'real':>12s} {'bare':>12s}")
+    for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
+                "period_error_max_us", "latency_p50_us", "latency_p99_us"):
+        print(f"  {key:34s} {number(free.get(key)):>12s} {number(bare.get(key)):>12s}", flush=True)
+
+
 def main() -> int:
+    """python bench/graph_ring.py [steps] [part,...]: parts lockstep, free, mixed (default all);
+    each part prints as soon as it is done."""
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 3000
+    parts = sys.argv[2].split(",") if len(sys.argv) > 2 else PARTS
+    unknown = set(parts) - set(PARTS)
+    if unknown:
+        print(f"graph_ring.py: unknown part(s) {', '.join(sorted(unknown))}; choose from {', '.join(PARTS)}",
+              file=sys.stderr)
+        return 2
     schedulings = (("ordinary scheduling", 0), (f"SCHED_FIFO {RT_PRIORITY}", RT_PRIORITY))
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         scenario = scenario_with(tmp, steps)
-        locksteps = [(label, lockstep(steps, scenario, tmp, prio)) for label, prio in schedulings]
-        frees = [(f"{label}, {'sleeping' if not spin else f'polling the last {spin * 1e3:g} ms'} before a tick",
-                  *free_running(steps, scenario, tmp, prio, spin))
-                 for (label, prio), spin in ((schedulings[0], 0.0), (schedulings[1], 0.0), (schedulings[1], TICK_SPIN))]
-        combinations = (("bare ring + bare sink", set()),
-                        ("real plant, bare estimator + controller", {"plant"}),
-                        ("bare plant, real estimator + controller", {"estimator", "controller"}),
-                        ("real plant, estimator, controller; bare sink, no recorder", {"plant", "estimator", "controller"}))
-        rates = {label: [] for label, _ in combinations}
-        for _ in range(REPEATS):   # interleaved, so a slow minute of the machine hits every combination
-            for label, roles in combinations:
-                rates[label].append(mixed(steps, scenario, tmp, roles))
-        breakdown = [(label, statistics.median(r), r) for label, r in rates.items()]
-    for label, r in locksteps:
-        base, real = statistics.median(r["bases"]), statistics.median(r["reals"])
-        print(f"lockstep ring, {label} (nodes report: {r['scheduling']}), {steps} samples, "
-              f"median of {REPEATS} alternating runs each:")
-        print(f"  baseline (bare ring + raw sink)      {base:8.0f} samples/s   runs: {runs(r['bases'])}")
-        print(f"  real (plant, EKF, LQ, recorder)      {real:8.0f} samples/s   runs: {runs(r['reals'])}"
-              f"   {r['failure'] or 'ok'}")
-        print(f"  real / baseline                      {real / base:8.2f}")
-        print(f"  samples lost in the bags (7 topics)  {r['lost']:8d}")
-        print("  turnaround p50 [us] (input callback to answer published; median of the runs), "
-              "and the rest of the sample period (DDS delivery, wake-ups):")
-        for side, rate in (("baseline", base), ("real", real)):
-            medians = {role: statistics.median(v) for role, v in r["turnarounds"][side].items()}
-            period = 1e6 / rate
-            parts = "  ".join(f"{role} {v:6.0f}" for role, v in medians.items())
-            print(f"    {side:8s} {parts}   period {period:6.0f}   rest {period - sum(medians.values()):6.0f}")
-        print(f"  stages of one more real run with the nodes' stage trace ({r['traced']}):")
-        print(format_stages(r["stages"], indent="    "))
-    for label, failure, free in frees:
-        print(f"free-running at 1 kHz, {label} (nodes report: {free.get('scheduling', '?')}), {steps} samples: "
-              f"{failure or 'ok'}")
-        for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
-                    "period_error_max_us", "latency_p50_us", "latency_p99_us"):
-            print(f"  {key:34s} {free.get(key, '-')}")
-    print(f"where the time goes, lockstep, ordinary scheduling, {steps} samples, median of {REPEATS} interleaved runs each:")
-    for label, rate, values in breakdown:
-        print(f"  {label:58s} {rate:8.0f} samples/s   runs: {runs(values)}")
+        if "lockstep" in parts:
+            for label, prio in schedulings:
+                print_lockstep(label, lockstep(steps, scenario, tmp, prio), steps)
+        if "free" in parts:
+            for (label, prio), spin in ((schedulings[0], 0.0), (schedulings[1], 0.0), (schedulings[1], TICK_SPIN)):
+                wait = "sleeping" if not spin else f"polling the last {spin * 1e3:g} ms"
+                print_free_running(f"{label}, {wait} before a tick", *free_running(steps, scenario, tmp, prio, spin),
+                                   steps)
+        if "mixed" in parts:
+            combinations = (("bare ring + bare sink", set()),
+                            ("real plant, bare estimator + controller", {"plant"}),
+                            ("bare plant, real estimator + controller", {"estimator", "controller"}),
+                            ("real plant, estimator, controller; bare sink, no recorder",
+                             {"plant", "estimator", "controller"}))
+            rates = {label: [] for label, _ in combinations}
+            for _ in range(REPEATS):   # interleaved, so a slow minute of the machine hits every combination
+                for label, roles in combinations:
+                    rates[label].append(mixed(steps, scenario, tmp, roles))
+            print(f"where the time goes, lockstep, ordinary scheduling, {steps} samples, "
+                  f"median of {REPEATS} interleaved runs each:")
+            for label, values in rates.items():
+                print(f"  {label:58s} {statistics.median(values):8.0f} samples/s   runs: {runs(values)}")
     return 0
 
 
