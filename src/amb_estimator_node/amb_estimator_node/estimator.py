@@ -52,6 +52,10 @@ class EstimatorNode(GraphNode):
         self.currents: dict[int, list[float]] = {}
         self.commands: dict[int, list[float]] = {}
         self.last_command_step = -1     # step of the command the filter last predicted with
+        # a filter made now and dropped loads (or, after a change of amb_core, compiles for
+        # seconds) its kernels before this node subscribes, so before the plant starts: the
+        # real one is made at the first measurement (its initial angle)
+        BeamEstimator(self.estimator_name, self.profile.design, self.scenario.amplifier, self.profile.design.model.y_op)
         self.pub = self.create_publisher(amb_msg.StateEstimate, self.topic("state_estimate"), GRAPH_QOS)
         self.create_subscription(amb_msg.Angle, self.topic("angle"), self.on_angle, GRAPH_QOS)
         if self.outputs > 1:
