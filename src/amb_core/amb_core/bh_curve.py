@@ -13,10 +13,26 @@ from __future__ import annotations
 from bisect import bisect_right
 from dataclasses import dataclass
 
+from .compiled import jitable
 from .config import ConfigError, Section
 
 MU0 = 4e-7 * 3.141592653589793  # vacuum permeability [H/m]
 CONTINUITY_TOL_T = 1e-6         # allowed jump of B at a segment boundary [T]
+
+
+@jitable
+def segment_holding_flux_density(b_abs: float, rows) -> int:
+    """Index of the segment that holds |B| = b_abs by the boundary rule above; `rows` holds one
+    sequence per segment whose first entry is B at the segment's start (increasing). A linear
+    search: the curves have a handful of segments, and compiled kernels run it too
+    (amb_core.magnetics)."""
+    k = 0
+    for j in range(1, len(rows)):
+        if b_abs >= rows[j][0]:
+            k = j
+        else:
+            break
+    return k
 
 
 @dataclass(frozen=True)
@@ -36,11 +52,11 @@ class BHCurve:
     def __init__(self, segments: list[BHSegment]):
         self.segments = tuple(segments)
         self.h_starts = [s.h_start for s in self.segments]
-        self.b_starts = [s.b_start for s in self.segments]
+        self._b_start_rows = tuple((s.b_start,) for s in self.segments)
 
     def segment_index_for_b(self, b_abs: float) -> int:
         """Index of the segment that holds |B| = b_abs (left-closed segments)."""
-        return bisect_right(self.b_starts, b_abs) - 1
+        return segment_holding_flux_density(b_abs, self._b_start_rows)
 
     def segment_for_b(self, b_abs: float) -> BHSegment:
         return self.segments[self.segment_index_for_b(b_abs)]

@@ -3,9 +3,9 @@
 A formula is written once, as a plain Python function of floats and tuples marked `jitable`:
 Python callers run it as it is (Python floats are the fastest there, see beam/models.py), and a
 `kernel` that calls it compiles it in. A kernel is an entry point that runs a whole sample (the
-plant's RK4 substeps) in machine code: on this machine the beam plant's sample took 105-112 us
-in Python after the process had slept 0.8 ms, as it does between samples in the graph, and
-31-33 us as a kernel (62 against 8-9 us back to back), with bit-identical results.
+plant's RK4 substeps) in machine code, with bit-identical results: the beam plant's sample took
+67-78 us in Python and takes 12-15 us as a kernel in bench/beam_step_cost.py, and 87 against
+29 us in the node graph's stage trace (bench/graph_ring.py; docs/performance.md).
 
 Kernels take tuples, not arrays or named tuples: numba unboxes a tuple of floats cheaply, a
 named tuple argument cost 4 us per call (measured). They are cached on disk (`cache=True`), so a process

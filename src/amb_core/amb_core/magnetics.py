@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .bh_curve import MU0, BHCurve
+from .bh_curve import MU0, BHCurve, segment_holding_flux_density
 from .compiled import jitable
 
 
@@ -33,19 +33,6 @@ def flux_for_force(force: float, pole_area: float) -> float:
     """eq. (14): the flux Phi = sqrt(f mu0 S) [Wb] with which one electromagnet pulls with
     `force` >= 0 [N], the inverse of `force_from_flux`."""
     return (force * MU0 * pole_area) ** 0.5
-
-
-@jitable
-def _segment_of_flux_density(b_abs: float, segments) -> int:
-    """Index of the segment that holds |B| = b_abs (left-closed segments, bh_curve.py): a
-    linear search, the curves have a handful of segments."""
-    k = 0
-    for j in range(1, len(segments)):
-        if b_abs >= segments[j][0]:
-            k = j
-        else:
-            break
-    return k
 
 
 @jitable
@@ -98,7 +85,7 @@ def coil_current(phi: float, gap: float, circuit, segments) -> float:
         return phi * 2.0 * gap / (MU0 * area * turns)
     sign = -1.0 if phi < 0.0 else 1.0
     b_abs = abs(phi) / area
-    _, a, b, _, _ = segments[_segment_of_flux_density(b_abs, segments)]
+    _, a, b, _, _ = segments[segment_holding_flux_density(b_abs, segments)]
     return sign * ((b_abs - a) / b * iron_length + b_abs * 2.0 * gap / MU0) / turns
 
 
@@ -110,7 +97,7 @@ def coil_current_partials(phi: float, gap: float, circuit, segments):
         k = 2.0 / (MU0 * area * turns)
         return coil_current(phi, gap, circuit, segments), gap * k, phi * k
     di_dl = 2.0 * phi / (MU0 * area * turns)
-    slope = segments[_segment_of_flux_density(abs(phi) / area, segments)][2]
+    slope = segments[segment_holding_flux_density(abs(phi) / area, segments)][2]
     di_dphi = (2.0 * gap / (MU0 * area) + iron_length / (slope * area)) / turns
     return coil_current(phi, gap, circuit, segments), di_dphi, di_dl
 

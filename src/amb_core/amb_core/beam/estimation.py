@@ -95,7 +95,8 @@ class BeamEstimator:
         self.filter = ExtendedKalmanFilter(propagate, model.output_with_jacobian, *sampled_noise(Q, design.R, dt), x0, P0)
         if self._to_design is not None:     # loaded (or compiled) now, not in the first sample
             self._to_current = flux_to_current_estimate.compiled()
-            self._to_current(self.filter.x, self.filter.P, *self._model_tuples())
+            self._model_tuples = (model.constants, circuit.constants, circuit.segments)
+            self._to_current(self.filter.x, self.filter.P, *self._model_tuples)
 
     def _input(self, command) -> np.ndarray:
         return np.asarray(command, float) - self._command_offset
@@ -114,12 +115,8 @@ class BeamEstimator:
         """Second half of `step`: correct with the measurement of this sample."""
         return self._in_design_coordinates(self.filter.correct(np.asarray(measurement, float)))
 
-    def _model_tuples(self):
-        model = self._to_design
-        return model.constants, model.circuit.constants, model.circuit.segments
-
     def _in_design_coordinates(self, est: Estimate) -> Estimate:
         if self._to_design is None:
             return est
-        x, P = self._to_current(est.state, est.covariance, *self._model_tuples())
+        x, P = self._to_current(est.state, est.covariance, *self._model_tuples)
         return Estimate(x, P, est.innovation, est.nis)

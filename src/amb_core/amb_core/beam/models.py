@@ -6,10 +6,11 @@ Phi1, Phi2). `AngleStateModel` is the process model of configuration (a), where 
 currents are inputs: x = (theta, theta_dot).
 
 Both take a magnetic circuit (saturating or ideal iron), so the "saturation" and "classical"
-EKFs and the plant share one set of equations. The derivatives are module functions marked
-jitable: the plant's compiled sample (plant.py, amb_core.compiled) runs the same code. In
-Python they work on plain floats: they run once or twice per EKF sample. The per-sample functions turn a numpy state into Python floats first
-(`_floats`; the derivatives, called per RK4 stage, leave that to their caller): arithmetic on
+EKFs and the plant share one set of equations. The derivatives and outputs are module
+functions marked jitable: the plant's and the EKFs' compiled kernels (amb_core.compiled) run
+the same code. In Python they work on plain floats, once or twice per EKF sample; the
+per-sample methods turn a numpy state into Python floats first (`_floats`; the derivatives
+leave that to their caller): arithmetic on
 numpy float64 scalars gives the same IEEE results but costs several times as much per
 operation (output_with_jacobian: 4.4 us on numpy scalars, 2.8 us after tolist(), measured).
 """
@@ -56,9 +57,9 @@ def flux_state_derivative_with_coils(x, held, model, circuit, segments):
     Phi_k_dot  = (u_k - R i_k) / N                  eq. (12), u_k the amplifier output voltage
     i_k        = i(Phi_k, l_k)                      eq. (13)
     """
-    torque_per_flux2, inv_turns, kc, udc, res, current_loop, nominal_gap, arm_length = model
+    torque_per_flux2, inv_turns, kc, udc, res, current_loop, _, _ = model
     theta, theta_dot, phi1, phi2 = x[0], x[1], x[2], x[3]
-    l1, l2 = air_gaps(theta, nominal_gap, arm_length)
+    l1, l2 = flux_state_gaps(theta, model)
     i1 = coil_current(phi1, l1, circuit, segments)
     i2 = coil_current(phi2, l2, circuit, segments)
     if current_loop:                # u = K_c (i_r - i) with the eq. (11) limit
@@ -74,6 +75,13 @@ def flux_state_derivative_with_coils(x, held, model, circuit, segments):
 
 
 @jitable
+def flux_state_gaps(theta, model):
+    """Air gaps (l1, l2) at theta from FluxStateModel.constants."""
+    _, _, _, _, _, _, nominal_gap, arm_length = model
+    return air_gaps(theta, nominal_gap, arm_length)
+
+
+@jitable
 def flux_state_rate(x, args):
     """dx/dt of FluxStateModel for integration.rk4, args = (held, model, circuit, segments)."""
     held, model, circuit, segments = args
@@ -83,7 +91,7 @@ def flux_state_rate(x, args):
 @jitable
 def flux_state_currents(x, model, circuit, segments):
     """Coil currents (i1, i2) of a FluxStateModel state, eq. (13)."""
-    l1, l2 = air_gaps(x[0], model[6], model[7])
+    l1, l2 = flux_state_gaps(x[0], model)
     return coil_current(x[2], l1, circuit, segments), coil_current(x[3], l2, circuit, segments)
 
 
@@ -91,8 +99,8 @@ def flux_state_currents(x, model, circuit, segments):
 def flux_state_output_with_jacobian(x, model, circuit, segments):
     """(y, dy/dx) of FluxStateModel at x, y = (theta, i1, i2), from one evaluation of eq. (13)
     per coil (the EKF needs both)."""
-    arm_length = model[7]
-    l1, l2 = air_gaps(x[0], model[6], arm_length)
+    arm_length = model[7]               # dl1/dtheta = r, dl2/dtheta = -r
+    l1, l2 = flux_state_gaps(x[0], model)
     i1, d1_dphi, d1_dl = coil_current_partials(x[2], l1, circuit, segments)
     i2, d2_dphi, d2_dl = coil_current_partials(x[3], l2, circuit, segments)
     C = np.zeros((3, 4))     # rows theta, i1, i2
