@@ -16,7 +16,8 @@ from helpers import RIG, SETUPS
 
 def linear_beam(setup="current4"):
     d = design_beam(load_beam_rig(RIG), load_setup(SETUPS, setup))
-    return d, d.Ad, d.Bd, d.model.C, d.Q * d.sample_time, d.R / d.sample_time
+    # C-ordered, as the beam's own process models return F (the EKF's kernels are compiled for that layout)
+    return d, np.ascontiguousarray(d.Ad), d.Bd, d.model.C, d.Q * d.sample_time, d.R / d.sample_time
 
 
 def ekf_and_filterpy(Ad, Bd, C, Qd, Rd, x0, P0):
@@ -132,3 +133,58 @@ def test_correction_rejects_an_innovation_covariance_that_is_not_positive_defini
                                np.diag([1.0, -3.0]), np.zeros(2), np.eye(2))   # S = P + Rd = diag(2, -2)
     with pytest.raises(np.linalg.LinAlgError):
         ekf.correct(np.zeros(2))
+
+
+def test_cholesky_factor_is_lapacks_and_reports_the_first_pivot_that_is_not_positive():
+    """The kernels' written-out factorisation against LAPACK's dpotrf (scipy): the same lower
+    factor of random SPD matrices of the sizes of S, and the same `info` for indefinite ones."""
+    from scipy.linalg.lapack import dpotrf
+    from amb_core.estimators.kalman import cholesky_factor, cholesky_solve
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 3):
+        for _ in range(20):
+            a = rng.standard_normal((n, n))
+            S = a @ a.T + 0.1 * np.eye(n)
+            L, info = cholesky_factor(S)
+            reference, reference_info = dpotrf(S, lower=1)
+            assert info == reference_info == 0
+            np.testing.assert_allclose(L, np.tril(reference), rtol=1e-12, atol=0)
+            b = rng.standard_normal(n)
+            np.testing.assert_allclose(cholesky_solve(L, b), np.linalg.solve(S, b), rtol=1e-9)
+        S = np.eye(n)
+        S[-1, -1] = -2.0 if n > 1 else -1.0
+        assert cholesky_factor(S)[1] == dpotrf(S, lower=1)[1] == n
+        assert cholesky_factor(np.full((n, n), np.nan))[1] == 1
+
+
+@pytest.mark.parametrize("setup, amplifier", [("current2", AmplifierMode.IDEAL_CURRENT),
+                                              ("current4", AmplifierMode.CURRENT),
+                                              ("voltage", AmplifierMode.VOLTAGE)])
+def test_compiled_ekfs_equal_their_python_code(setup, amplifier, monkeypatch):
+    """The beam EKFs with every kernel (process and measurement models, covariance algebra,
+    correction with its map to current coordinates) compiled, and with the kernels' own Python
+    code run by the interpreter: bit for bit (numba compiles without fast-math), over a run that
+    leaves the operating point far enough to cross segments of the BH curve."""
+    from amb_core import compiled
+    from amb_core.beam.estimation import BeamEstimator
+    from amb_core.beam.linear import operating_command
+    d = design_beam(load_beam_rig(RIG), load_setup(SETUPS, setup))
+    u0 = np.asarray(operating_command(d.rig, amplifier), float)
+    y0 = d.model.y_op.copy()
+
+    def run(name):
+        est = BeamEstimator(name, d, amplifier, y0)
+        rng = np.random.default_rng(2)
+        rows = []
+        for k in range(60):
+            y = y0 + np.concatenate([[2e-4 * np.sin(0.2 * k)], 0.3 * np.ones(y0.size - 1)]) * (k > 0)
+            e = est.step(y + 1e-5 * rng.standard_normal(y0.size), u0 * (1.0 + 0.2 * np.sin(0.1 * k)))
+            rows.append(np.concatenate([e.state, e.covariance.ravel(), e.innovation, [e.nis]]))
+        return np.array(rows)
+    for name in ("ekf_saturation", "ekf_classical"):
+        fast = run(name)
+        with monkeypatch.context() as m:
+            m.setattr(compiled.kernel, "compiled", lambda self: self.py_func)
+            slow = run(name)
+        np.testing.assert_array_equal(fast, slow)
+        assert np.all(np.isfinite(fast)) and not np.array_equal(fast[0], fast[-1])

@@ -12,6 +12,13 @@ class LQStateFeedback:
     (x_ref, u_ref) is the equilibrium of the design model that holds the reference output
     (first model output, the angle or displacement); `command_offset` converts the design
     model's input into the amplifier command (beam.linear.command_offset).
+
+    `command` lies on the node graph's critical path and works on Python floats, not numpy:
+    back to back both take about 2 us for a 2x4 gain, but in the ring, where the controller
+    wakes once per sample with its caches cold, the numpy version's calls cost far more: the
+    controller's handling of an estimate took 49 us with it and 28-36 us without it
+    (SCHED_FIFO stage trace of bench/graph_ring.py, against 14-16 us for the bare ring's
+    controller, which computes nothing).
     """
 
     def __init__(self, K, A, B, C, x_op, u_op, command_offset=None):
@@ -26,7 +33,8 @@ class LQStateFeedback:
         self.x_ref = self.x_op + dx
         self.u_ref = self.u_op + du + self.command_offset
         self.reference = value
+        self._gain_rows, self._x_ref, self._u_ref = self.K.tolist(), self.x_ref.tolist(), self.u_ref.tolist()
 
-    def command(self, x_hat) -> np.ndarray:
-        # ndarray.dot: on these 2x4 operands 0.4-0.7 us less than the @ operator (measured)
-        return self.u_ref - self.K.dot(np.asarray(x_hat, float) - self.x_ref)
+    def command(self, x_hat) -> list[float]:
+        error = [float(x) - r for x, r in zip(x_hat, self._x_ref)]
+        return [u - sum([k * e for k, e in zip(row, error)]) for u, row in zip(self._u_ref, self._gain_rows)]

@@ -12,7 +12,10 @@ intensities come from the design in its coordinates and go the other way (for fl
 
 Discretisation of the EKF process, eq. (17): explicit Euler x+ = x + Ts f(x, u), so its exact
 Jacobian is F = I + Ts df/dx (first-order series expansion). Noise intensities of the design
-are sampled as for the steady-state filter (amb_core.design.sampled_noise).
+are sampled as for the steady-state filter (amb_core.design.sampled_noise). The EKFs' process
+and measurement models run as compiled kernels of the models' own functions, like their
+matrix algebra (estimators.kalman): their prediction is off the node graph's critical path,
+but it shares the machine's two cores with the plant and delays the estimator's next input.
 """
 from __future__ import annotations
 
@@ -20,12 +23,15 @@ import numpy as np
 
 from ..amplifier import AmplifierMode
 from ..design import sampled_noise
-from ..compiled import kernel
+from ..compiled import jitable, kernel
 from ..estimators import Estimate, ExtendedKalmanFilter, SteadyStateKalmanFilter
+from ..estimators.kalman import measurement_correction
 from .design import BeamDesign
 from .flux_observer import flux_observer_of
 from .linear import DESIGN_COORDINATES, amplifier_of, command_offset, flux_to_current_coordinates, flux_to_current_transform
-from .models import AngleStateModel, FluxStateModel, flux_state_output_with_jacobian
+from .models import (AngleStateModel, FluxStateModel, angle_state_currents, angle_state_derivative,
+                     angle_state_jacobians, angle_state_output_with_jacobian, flux_state_derivative_with_coils,
+                     flux_state_held_input, flux_state_jacobians, flux_state_output_with_jacobian)
 
 ESTIMATORS = ("steady_state", "ekf_saturation", "ekf_classical")    # every configuration has these
 FLUX_ESTIMATORS = ("flux_observer",)                                  # and configuration flux this one too
@@ -37,13 +43,55 @@ def estimators_for(configuration: str) -> tuple[str, ...]:
     return ALL_ESTIMATORS if configuration == "flux" else ESTIMATORS
 
 
+@jitable
+def euler_process(x, f, A, dt):
+    """(x + Ts f, I + Ts A): eq. (17) and its Jacobian from dx/dt = f and df/dx = A at x."""
+    return x + dt * np.array(f), np.eye(x.shape[0]) + dt * A
+
+
 @kernel
+def flux_state_process(x, u, dt, model, circuit, segments):
+    """(x[k|k-1], F) of the flux-state EKFs for the amplifier command u."""
+    xs = (x[0], x[1], x[2], x[3])
+    f = flux_state_derivative_with_coils(xs, flux_state_held_input(u, model), model, circuit, segments)[0]
+    return euler_process(x, f, flux_state_jacobians(xs, u, model, circuit, segments)[0], dt)
+
+
+@kernel
+def angle_state_process(x, u, dt, model, circuit, segments):
+    """(x[k|k-1], F) of the angle-state EKFs for the current references u."""
+    xs = (x[0], x[1])
+    f = angle_state_derivative(xs, angle_state_currents(u, model), model, circuit, segments)
+    return euler_process(x, f, angle_state_jacobians(xs, u, model, circuit, segments)[0], dt)
+
+
+@kernel
+def flux_state_observation(x, model, circuit, segments):
+    """(y_hat, C) of the flux-state EKFs."""
+    return flux_state_output_with_jacobian((x[0], x[1], x[2], x[3]), model, circuit, segments)
+
+
+@kernel
+def angle_state_observation(x, model, circuit, segments):
+    """(y_hat, C) of the angle-state EKFs."""
+    return angle_state_output_with_jacobian(x)
+
+
+@jitable
 def flux_to_current_estimate(x, P, model, circuit, segments):
     """A FluxStateModel estimate (x, P) in current coordinates (theta, theta_dot, i1, i2): the
     currents from eq. (13), the covariance through its Jacobian T (linear.flux_to_current_transform)."""
-    y, C = flux_state_output_with_jacobian(x, model, circuit, segments)
+    y, C = flux_state_output_with_jacobian((x[0], x[1], x[2], x[3]), model, circuit, segments)
     T = flux_to_current_transform(C)
     return np.array([x[0], x[1], y[1], y[2]]), np.dot(np.dot(T, P), T.T)
+
+
+@kernel
+def flux_state_correction_in_current_coordinates(x, y, y_hat, K, factor, P, model, circuit, segments):
+    """kalman_correction of the flux-state EKFs, reporting the estimate in current coordinates."""
+    x_post, e, nis = measurement_correction(x, y, y_hat, K, factor)
+    state, covariance = flux_to_current_estimate(x_post, P, model, circuit, segments)
+    return x_post, e, nis, state, covariance
 
 
 class BeamEstimator:
@@ -56,7 +104,6 @@ class BeamEstimator:
         dt = design.sample_time
         x0 = m.x_op.copy()
         x0[0] = float(first_measurement[0])
-        self._to_design = None
         # command sent to the amplifier -> input of the design model (the flux-state EKFs take the command itself)
         self._command_offset = command_offset(design.rig, m, amplifier)
         configuration = design.setup.configuration
@@ -71,32 +118,30 @@ class BeamEstimator:
             return
         circuit = design.rig.circuit(saturating=(name == "ekf_saturation"))
         coordinates = DESIGN_COORDINATES[configuration]
+        fused_correction = None          # the EKF's own correction, reporting its states
         if coordinates == "angle":
             model = AngleStateModel(design.rig, circuit)
+            process, observation = angle_state_process.compiled(), angle_state_observation.compiled()
             Q, P0 = design.Q, design.P_prior
         else:
             model = FluxStateModel(design.rig, circuit, amplifier_of(configuration))
+            process, observation = flux_state_process.compiled(), flux_state_observation.compiled()
             if coordinates == "current":     # design coordinates -> the EKF's flux states, at its own bias point
                 x_flux_op = np.array(model.equilibrium(0.0, (design.rig.bias_current,) * 2))
                 T_inv = np.linalg.inv(flux_to_current_coordinates(model, x_flux_op))
                 Q, P0 = T_inv @ design.Q @ T_inv.T, T_inv @ design.P_prior @ T_inv.T
-                self._to_design = model
+                fused_correction = flux_state_correction_in_current_coordinates.compiled()
             else:                            # flux: the design coordinates are the EKF's states
                 Q, P0 = design.Q, design.P_prior
             x0 = np.array(model.equilibrium(x0[0], (design.rig.bias_current,) * 2))
             self._command_offset = np.zeros(2)
-        eye = np.eye(len(model.state_names))
-
-        def propagate(x, u):
-            xs, us = x.tolist(), u.tolist()     # Python floats: see models.py
-            A, _ = model.jacobians(xs, us)
-            return x + dt * np.asarray(model.derivative(xs, us)), eye + dt * A
-
-        self.filter = ExtendedKalmanFilter(propagate, model.output_with_jacobian, *sampled_noise(Q, design.R, dt), x0, P0)
-        if self._to_design is not None:     # loaded (or compiled) now, not in the first sample
-            self._to_current = flux_to_current_estimate.compiled()
-            self._model_tuples = (model.constants, circuit.constants, circuit.segments)
-            self._to_current(self.filter.x, self.filter.P, *self._model_tuples)
+        tuples = (model.constants, circuit.constants, circuit.segments)
+        x0 = np.asarray(x0, dtype=float)
+        process(x0, np.asarray(self._command_offset, dtype=float), dt, *tuples)   # loaded now, not in the first sample
+        self.filter = ExtendedKalmanFilter(
+            lambda x, u: process(x, u, dt, *tuples), lambda x: observation(x, *tuples),
+            *sampled_noise(Q, design.R, dt), x0, P0,
+            correction=fused_correction and (lambda *args: fused_correction(*args, *tuples)))
 
     def _input(self, command) -> np.ndarray:
         return np.asarray(command, float) - self._command_offset
@@ -104,7 +149,7 @@ class BeamEstimator:
     def step(self, measurement, previous_command) -> Estimate:
         """Estimate of sample k from its measurement and the command of sample k-1 (the first
         call only corrects)."""
-        return self._in_design_coordinates(self.filter.step(np.asarray(measurement, float), self._input(previous_command)))
+        return self.filter.step(np.asarray(measurement, float), self._input(previous_command))
 
     def predict(self, previous_command) -> None:
         """First half of `step`: propagate with the command held over the last sample (for the
@@ -113,10 +158,4 @@ class BeamEstimator:
 
     def correct(self, measurement) -> Estimate:
         """Second half of `step`: correct with the measurement of this sample."""
-        return self._in_design_coordinates(self.filter.correct(np.asarray(measurement, float)))
-
-    def _in_design_coordinates(self, est: Estimate) -> Estimate:
-        if self._to_design is None:
-            return est
-        x, P = self._to_current(est.state, est.covariance, *self._model_tuples)
-        return Estimate(x, P, est.innovation, est.nis)
+        return self.filter.correct(np.asarray(measurement, float))

@@ -22,7 +22,7 @@ from ..amplifier import (AmplifierMode, current_reference_slope, limited_current
                          limited_voltage_slope)
 from ..bh_curve import MU0
 from ..compiled import jitable
-from ..magnetics import coil_current, coil_current_partials, coil_flux_density
+from ..magnetics import coil_current, coil_current_partials, coil_flux_density, coil_flux_density_partials
 from .rig import BeamRig, air_gaps
 
 FLUX_STATE_NAMES = ("theta[rad]", "theta_dot[rad/s]", "flux_1[Wb]", "flux_2[Wb]")
@@ -57,7 +57,7 @@ def flux_state_derivative_with_coils(x, held, model, circuit, segments):
     Phi_k_dot  = (u_k - R i_k) / N                  eq. (12), u_k the amplifier output voltage
     i_k        = i(Phi_k, l_k)                      eq. (13)
     """
-    torque_per_flux2, inv_turns, kc, udc, res, current_loop, _, _ = model
+    torque_per_flux2, inv_turns, kc, udc, res, current_loop, _, _, _, _ = model
     theta, theta_dot, phi1, phi2 = x[0], x[1], x[2], x[3]
     l1, l2 = flux_state_gaps(theta, model)
     i1 = coil_current(phi1, l1, circuit, segments)
@@ -77,8 +77,47 @@ def flux_state_derivative_with_coils(x, held, model, circuit, segments):
 @jitable
 def flux_state_gaps(theta, model):
     """Air gaps (l1, l2) at theta from FluxStateModel.constants."""
-    _, _, _, _, _, _, nominal_gap, arm_length = model
+    _, _, _, _, _, _, nominal_gap, arm_length, _, _ = model
     return air_gaps(theta, nominal_gap, arm_length)
+
+
+@jitable
+def flux_state_held_input(u, model):
+    """The part of the amplifier law that depends on the command alone, constant while a command
+    is held over a sample: the limited current references (current loop) or the limited coil
+    voltages (voltage amplifier, eq. (11))."""
+    _, _, _, udc, _, current_loop, _, _, i_lo, i_hi = model
+    if current_loop:
+        return limited_current_reference(u[0], i_lo, i_hi), limited_current_reference(u[1], i_lo, i_hi)
+    return limited_voltage(u[0], udc), limited_voltage(u[1], udc)
+
+
+@jitable
+def flux_state_jacobians(x, u, model, circuit, segments):
+    """(df/dx, df/du) of flux_state_derivative_with_coils at (x, u) (u the command itself, before
+    flux_state_held_input), analytic."""
+    torque_per_flux2, inv_turns, kc, udc, res, current_loop, _, arm_length, i_lo, i_hi = model
+    l1, l2 = flux_state_gaps(x[0], model)
+    A = np.zeros((4, 4))
+    B = np.zeros((4, 2))
+    A[0, 1] = 1.0
+    A[1, 2] = -2.0 * torque_per_flux2 * x[2]
+    A[1, 3] = 2.0 * torque_per_flux2 * x[3]
+    for k in range(2):
+        gap, dl_dtheta = (l1, arm_length) if k == 0 else (l2, -arm_length)
+        i, di_dphi, di_dl = coil_current_partials(x[2 + k], gap, circuit, segments)
+        if current_loop:
+            i_ref = limited_current_reference(u[k], i_lo, i_hi)
+            slope = limited_voltage_slope(kc * (i_ref - i), udc)
+            dv_di = -kc * slope
+            dv_du = kc * slope * current_reference_slope(u[k], i_lo, i_hi)
+        else:
+            dv_di, dv_du = 0.0, limited_voltage_slope(u[k], udc)
+        dphidot_di = (dv_di - res) * inv_turns
+        A[2 + k, 2 + k] = dphidot_di * di_dphi
+        A[2 + k, 0] = dphidot_di * di_dl * dl_dtheta
+        B[2 + k, k] = dv_du * inv_turns
+    return A, B
 
 
 @jitable
@@ -113,15 +152,48 @@ def flux_state_output_with_jacobian(x, model, circuit, segments):
 @jitable
 def angle_state_derivative(x, currents, model, circuit, segments):
     """dx/dt of AngleStateModel at x for the realised coil currents; `model` is
-    AngleStateModel.constants = (r S / (mu0 J), l0, r).
+    AngleStateModel.constants = (r S / (mu0 J), l0, r, lowest and highest current).
 
     theta_ddot = r S (B2(i2, l2)^2 - B1(i1, l1)^2) / (mu0 J)   eqs. (3), (4), (8)
     """
-    k, nominal_gap, arm_length = model
+    k, nominal_gap, arm_length, _, _ = model
     l1, l2 = air_gaps(x[0], nominal_gap, arm_length)
     b1 = coil_flux_density(currents[0], l1, circuit, segments)
     b2 = coil_flux_density(currents[1], l2, circuit, segments)
     return [x[1], k * (b2 * b2 - b1 * b1)]
+
+
+@jitable
+def angle_state_currents(u, model):
+    """The coil currents an ideal current source realises for the references u: within its range."""
+    _, _, _, i_lo, i_hi = model
+    return limited_current_reference(u[0], i_lo, i_hi), limited_current_reference(u[1], i_lo, i_hi)
+
+
+@jitable
+def angle_state_jacobians(x, u, model, circuit, segments):
+    """(df/dx, df/du) of angle_state_derivative at (x, u) (u the current references), analytic."""
+    k, nominal_gap, r, i_lo, i_hi = model
+    l1, l2 = air_gaps(x[0], nominal_gap, r)
+    i1, i2 = angle_state_currents(u, model)
+    b1, db1_di, db1_dl = coil_flux_density_partials(i1, l1, circuit, segments)
+    b2, db2_di, db2_dl = coil_flux_density_partials(i2, l2, circuit, segments)
+    db1_di *= current_reference_slope(u[0], i_lo, i_hi)
+    db2_di *= current_reference_slope(u[1], i_lo, i_hi)
+    A = np.zeros((2, 2))
+    B = np.zeros((2, 2))
+    A[0, 1] = 1.0
+    A[1, 0] = k * (-2.0 * b2 * db2_dl * r - 2.0 * b1 * db1_dl * r)
+    B[1, 0], B[1, 1] = -2.0 * k * b1 * db1_di, 2.0 * k * b2 * db2_di
+    return A, B
+
+
+@jitable
+def angle_state_output_with_jacobian(x):
+    """(y, dy/dx) of AngleStateModel: y = theta."""
+    C = np.zeros((1, 2))
+    C[0, 0] = 1.0
+    return np.array([x[0]]), C
 
 
 @jitable
@@ -154,17 +226,12 @@ class FluxStateModel:
         self._current_loop = amplifier is AmplifierMode.CURRENT
         # what flux_state_derivative_with_coils takes: the model as a tuple (amb_core.compiled)
         self.constants = (self._torque_per_flux2, self._inv_turns, self._kc, self._udc, self._res, self._current_loop,
-                          float(rig.nominal_gap), float(rig.arm_length))
+                          float(rig.nominal_gap), float(rig.arm_length), float(self._i_lo), float(self._i_hi))
 
     def held_input(self, u) -> tuple[float, float]:
-        """The part of the amplifier law that depends on the command alone, constant while a
-        command is held over a sample: the limited current references (current loop) or the
-        limited coil voltages (voltage amplifier, eq. (11)). The plant evaluates it once per
-        sample rather than in each of its 16 RK4 stages."""
-        if self._current_loop:
-            lo, hi = self._i_lo, self._i_hi
-            return limited_current_reference(u[0], lo, hi), limited_current_reference(u[1], lo, hi)
-        return limited_voltage(u[0], self._udc), limited_voltage(u[1], self._udc)
+        """flux_state_held_input: the plant evaluates it once per sample rather than in each of
+        its 16 RK4 stages."""
+        return flux_state_held_input(u, self.constants)
 
     def currents(self, x) -> tuple[float, float]:
         return flux_state_currents(x, self.constants, self.circuit.constants, self.circuit.segments)
@@ -183,30 +250,9 @@ class FluxStateModel:
         return flux_state_derivative_with_coils(x, held, self.constants, self.circuit.constants, self.circuit.segments)
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
-        """(df/dx, df/du) at (x, u), analytic."""
-        u = _floats(u)
-        theta, _, phi1, phi2 = _floats(x)
-        r = self.rig.arm_length
-        l1, l2 = self.rig.gaps(theta)
-        A = np.zeros((4, 4))
-        B = np.zeros((4, 2))
-        A[0, 1] = 1.0
-        A[1, 2] = -2.0 * self._torque_per_flux2 * phi1
-        A[1, 3] = 2.0 * self._torque_per_flux2 * phi2
-        for k, (phi, gap, dl_dtheta) in enumerate(((phi1, l1, r), (phi2, l2, -r))):
-            i, di_dphi, di_dl = self.circuit.current_partials(phi, gap)
-            if self._current_loop:
-                i_ref = limited_current_reference(u[k], self._i_lo, self._i_hi)
-                slope = limited_voltage_slope(self._kc * (i_ref - i), self._udc)
-                dv_di = -self._kc * slope
-                dv_du = self._kc * slope * current_reference_slope(u[k], self._i_lo, self._i_hi)
-            else:
-                dv_di, dv_du = 0.0, limited_voltage_slope(u[k], self._udc)
-            dphidot_di = (dv_di - self._res) * self._inv_turns
-            A[2 + k, 2 + k] = dphidot_di * di_dphi
-            A[2 + k, 0] = dphidot_di * di_dl * dl_dtheta
-            B[2 + k, k] = dv_du * self._inv_turns
-        return A, B
+        """(df/dx, df/du) at (x, u), analytic (flux_state_jacobians)."""
+        return flux_state_jacobians(_floats(x), _floats(u), self.constants, self.circuit.constants,
+                                    self.circuit.segments)
 
     def output(self, x) -> np.ndarray:
         return self.output_with_jacobian(x)[0]
@@ -235,11 +281,11 @@ class AngleStateModel:
         self.rig, self.circuit = rig, circuit
         self._k = rig.arm_length * rig.magnet.pole_area / (MU0 * rig.inertia)
         self._i_lo, self._i_hi = rig.current_range
-        self.constants = (self._k, float(rig.nominal_gap), float(rig.arm_length))   # for angle_state_derivative
+        # for angle_state_derivative
+        self.constants = (self._k, float(rig.nominal_gap), float(rig.arm_length), float(self._i_lo), float(self._i_hi))
 
     def realised_currents(self, u) -> tuple[float, float]:
-        return (limited_current_reference(u[0], self._i_lo, self._i_hi),
-                limited_current_reference(u[1], self._i_lo, self._i_hi))
+        return angle_state_currents(u, self.constants)
 
     def fluxes(self, theta: float, u) -> tuple[float, float]:
         return pole_fluxes(self.rig, self.circuit, theta, self.realised_currents(u))
@@ -253,25 +299,15 @@ class AngleStateModel:
         return angle_state_derivative(x, currents, self.constants, self.circuit.constants, self.circuit.segments)
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
-        x, u = _floats(x), _floats(u)
-        r = self.rig.arm_length
-        l1, l2 = self.rig.gaps(x[0])
-        i1, i2 = self.realised_currents(u)
-        b1, db1_di, db1_dl = self.circuit.flux_density_partials(i1, l1)
-        b2, db2_di, db2_dl = self.circuit.flux_density_partials(i2, l2)
-        db1_di *= current_reference_slope(u[0], self._i_lo, self._i_hi)
-        db2_di *= current_reference_slope(u[1], self._i_lo, self._i_hi)
-        A = np.array([[0.0, 1.0],
-                      [self._k * (-2.0 * b2 * db2_dl * r - 2.0 * b1 * db1_dl * r), 0.0]])
-        B = np.array([[0.0, 0.0],
-                      [-2.0 * self._k * b1 * db1_di, 2.0 * self._k * b2 * db2_di]])
-        return A, B
+        """(df/dx, df/du) at (x, u), analytic (angle_state_jacobians)."""
+        return angle_state_jacobians(_floats(x), _floats(u), self.constants, self.circuit.constants,
+                                     self.circuit.segments)
 
     def output(self, x) -> np.ndarray:
-        return np.array([x[0]])
+        return self.output_with_jacobian(x)[0]
 
     def output_jacobian(self, x) -> np.ndarray:
-        return np.array([[1.0, 0.0]])
+        return self.output_with_jacobian(x)[1]
 
     def output_with_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
-        return self.output(x), self.output_jacobian(x)
+        return angle_state_output_with_jacobian(_floats(x))

@@ -9,27 +9,24 @@ point (eq. (21)'s (I - K C) P does not).
 
 Speed: the correction lies on the node graph's critical path, so the EKF does the part of it
 that does not need the measurement (gain, P[k|k]) in `predict`, which the node runs while the
-plant integrates. The matrices are 1x1 to 4x4, so every numpy call costs its fixed overhead,
-not its arithmetic. Hence LAPACK's dposv (factorise and solve in one call) through scipy's thin
-wrapper instead of np.linalg.cholesky + np.linalg.solve, whose Python-level checks and
-error-state handling cost 4-6 and 6-7 us per call against 1.4-2 us for dposv on this machine
-(3x3 S); scipy's cho_factor/cho_solve wrap the same routines behind argument checks of 5-9 and
-7-13 us. And ndarray.dot rather than the @ operator: on 4x4 operands dot took 0.4-1.1 us
-against 0.85-2 us for matmul (numpy 2.4; bench/beam_step_cost.py times the filter). What is
-left for the measurement, the correction itself, is one compiled kernel (amb_core.compiled):
-the beam EKFs' whole correction with their map to current coordinates (another kernel,
-beam.estimation) took 21-24 us as numpy calls and 14-16 us as kernels (beam_step_cost.py,
-current4 and voltage).
+plant integrates. The matrices are 1x1 to 4x4, so a numpy call costs its fixed overhead, not
+its arithmetic, and in the node graph, where a node wakes once per sample with cold caches,
+several times its cost back to back. So the filter's matrix algebra runs as compiled kernels
+(amb_core.compiled), the covariance prediction with the whole measurement-independent half of
+the correction in one, the correction itself in another; the Cholesky factorisation and solves
+are written out (a kernel cannot call scipy's LAPACK wrappers; for 1 to 3 rows of S they are a
+handful of operations). As numpy and LAPACK calls (dposv) the beam EKF's prediction took
+40-53 us and its correction 14-21 us (bench/beam_step_cost.py, current4 and voltage).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
 linearised estimator of paper 000 §4), in deviations from an operating point.
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg.lapack import dposv
 
 from ..compiled import jitable, kernel
 
@@ -58,11 +55,28 @@ class _PredictCorrect:
 
 
 @jitable
+def cholesky_factor(S):
+    """(L, info): the lower triangular L with S = L L^T, and as LAPACK's dpotrf reports it, 0,
+    or the (1-based) row whose pivot is not positive (S is not positive definite; nan included)."""
+    n = S.shape[0]
+    L = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            s = S[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i > j:
+                L[i, j] = s / L[j, j]
+            elif s > 0.0:
+                L[i, i] = math.sqrt(s)
+            else:
+                return L, i + 1
+    return L, 0
+
+
+@jitable
 def cholesky_solve(factor, b):
-    """S^-1 b from the lower triangle L of S = L L^T (dposv's factor; its upper triangle is not
-    part of L): forward, then back substitution. Written out, not LAPACK's dpotrs: a compiled
-    kernel cannot call scipy's wrapper, and for the 1 to 3 rows of S the loops are a handful of
-    operations."""
+    """S^-1 b from the lower triangular factor L of S = L L^T: forward, then back substitution."""
     n = b.shape[0]
     z = np.empty(n)
     for i in range(n):
@@ -79,12 +93,57 @@ def cholesky_solve(factor, b):
     return w
 
 
+@jitable
+def gain_and_posterior(P, C, Rd):
+    """(K, Cholesky factor of S, P[k|k], info) from the prior P: S = C P C^T + R, the gain
+    K = P C^T S^-1 of eq. (20) (row i of K is S^-1 times row i of P C^T, S being symmetric),
+    P[k|k] in the Joseph form of eq. (21), symmetrised. info != 0: S is not positive definite
+    (cholesky_factor), and K and P[k|k] are not computed."""
+    PCt = np.dot(P, C.T)
+    S = np.dot(C, PCt) + Rd
+    factor, info = cholesky_factor(S)
+    n = P.shape[0]
+    K = np.zeros((n, S.shape[0]))
+    if info != 0:
+        return K, factor, P, info
+    for i in range(n):
+        K[i] = cholesky_solve(factor, PCt[i])
+    I_KC = np.eye(n) - np.dot(K, C)
+    post = np.dot(np.dot(I_KC, P), I_KC.T) + np.dot(np.dot(K, Rd), K.T)
+    return K, factor, 0.5 * (post + post.T), info
+
+
 @kernel
-def kalman_correction(x, y, y_hat, K, factor):
+def measurement_update(P, C, Rd):
+    """gain_and_posterior of a prior P."""
+    return gain_and_posterior(P, C, Rd)
+
+
+@kernel
+def prediction_update(P, F, Qd, C, Rd):
+    """P[k|k-1] = F P F^T + Q of eq. (18), and gain_and_posterior of it: all of a sample's
+    covariance algebra that does not need the measurement."""
+    P_pred = np.dot(np.dot(F, P), F.T) + Qd
+    K, factor, P_post, info = gain_and_posterior(P_pred, C, Rd)
+    return P_pred, K, factor, P_post, info
+
+
+@jitable
+def measurement_correction(x, y, y_hat, K, factor):
     """(x[k|k], innovation e, NIS e^T S^-1 e) of eq. (19) from the prediction x[k|k-1], the
     measurement y, its prediction y_hat, the gain K of eq. (20) and the Cholesky factor of S."""
     e = y - y_hat
     return x + np.dot(K, e), e, np.dot(e, cholesky_solve(factor, e))
+
+
+@kernel
+def kalman_correction(x, y, y_hat, K, factor, P):
+    """measurement_correction, with the estimate reported as the filter holds it: (x[k|k], e,
+    NIS, reported state, reported covariance), the reported ones copies of x[k|k] and of
+    P[k|k] = P. A filter that reports in other coordinates has a kernel of its own with these
+    arguments and results."""
+    x_post, e, nis = measurement_correction(x, y, y_hat, K, factor)
+    return x_post, e, nis, x_post.copy(), P.copy()
 
 
 class ExtendedKalmanFilter(_PredictCorrect):
@@ -93,21 +152,27 @@ class ExtendedKalmanFilter(_PredictCorrect):
     that a node, which predicts while the plant integrates, is left with e, x[k|k] and the NIS
     when the measurement arrives. A correction without a prediction before it (the first one,
     or a second measurement of the same sample) computes them itself. Same arithmetic either
-    way."""
+    way.
 
-    def __init__(self, propagate, observe, Qd: np.ndarray, Rd: np.ndarray, x0, P0):
+    `correction` (default: the compiled kalman_correction) is what `correct` runs: a filter whose
+    estimate is reported in other coordinates (the beam's current coordinates) maps it in the same
+    kernel call, which in the node graph costs less than a second call."""
+
+    def __init__(self, propagate, observe, Qd: np.ndarray, Rd: np.ndarray, x0, P0, correction=None):
         self.propagate, self.observe = propagate, observe
         self.Qd, self.Rd = np.asarray(Qd, float), np.asarray(Rd, float)
         self.x = np.array(x0, dtype=float)
         self.P = np.array(P0, dtype=float)
         self._eye = np.eye(self.x.size)
-        self._update = None             # _measurement_update() of the current (x, P), once computed
-        # load (or compile) the kernel now, not in the first sample, for arrays laid out as
-        # _measurement_update makes them (the gain from dposv's solution, its factor as returned)
-        self._correction = kalman_correction.compiled()
-        m = self.Rd.shape[0]
-        factor, KT, _ = dposv(np.eye(m), np.zeros((m, self.x.size)), lower=1)
-        self._correction(self.x, np.zeros(m), np.zeros(m), KT.T, factor)
+        # the kernels are loaded (or compiled) and run now, not in the first sample
+        self._prediction, self._measurement = prediction_update.compiled(), measurement_update.compiled()
+        self._correction = correction or kalman_correction.compiled()
+        # (a prior whose S is not positive definite raises when it is used, not here)
+        y_hat, C = self.observe(self.x)
+        K = self._measurement(self.P, C, self.Rd)[0]
+        self._correction(self.x, y_hat, y_hat, K, np.eye(y_hat.size), self.P)
+        self._prediction(self.P, self._eye, self.Qd, C, self.Rd)
+        self._update = None     # _measurement_update() of the current (x, P), once computed
 
     def predict(self, u_prev) -> None:
         """x[k|k-1], P[k|k-1] from x[k-1|k-1] and the command held over the sample, eqs. (17)-(18),
@@ -117,23 +182,20 @@ class ExtendedKalmanFilter(_PredictCorrect):
         self._first = False
         x_pred, F = self.propagate(self.x, u_prev)
         self.x = np.asarray(x_pred, dtype=float)
-        self.P = F.dot(self.P).dot(F.T) + self.Qd
-        self._update = self._measurement_update()
+        y_hat, C = self.observe(self.x)
+        self.P, K, factor, P_post, info = self._prediction(self.P, F, self.Qd, C, self.Rd)
+        self._update = self._checked_update(y_hat, K, factor, P_post, info)
 
     def _measurement_update(self):
         """(x, P it belongs to, y_hat, K, Cholesky factor of S, P[k|k]): eqs. (19)-(21) without
         the measurement."""
         y_hat, C = self.observe(self.x)
-        PCt = self.P.dot(C.T)
-        S = C.dot(PCt) + self.Rd
-        # one factorisation of S for the check, the gain and (in `correct`) the NIS
-        chol, KT, info = dposv(S, PCt.T, lower=1)                 # S^-1 C P
+        return self._checked_update(y_hat, *self._measurement(self.P, C, self.Rd))
+
+    def _checked_update(self, y_hat, K, factor, P_post, info):
         if info != 0:
-            raise np.linalg.LinAlgError(f"innovation covariance S is not positive definite (dposv info {info})")
-        K = KT.T                                                  # P C^T S^-1 (S symmetric), eq. (20)
-        I_KC = self._eye - K.dot(C)
-        P = I_KC.dot(self.P).dot(I_KC.T) + K.dot(self.Rd).dot(K.T)   # Joseph form of eq. (21)
-        return self.x, self.P, y_hat, K, chol, 0.5 * (P + P.T)
+            raise np.linalg.LinAlgError(f"innovation covariance S is not positive definite (pivot {info})")
+        return self.x, self.P, y_hat, K, factor, P_post
 
     def correct(self, y) -> Estimate:
         """x[k|k], P[k|k] from the measurement of sample k, eqs. (19)-(21)."""
@@ -142,10 +204,10 @@ class ExtendedKalmanFilter(_PredictCorrect):
         if update is None or update[0] is not self.x or update[1] is not self.P:
             update = self._measurement_update()
         self._update = None
-        _, _, y_hat, K, chol, P = update
-        self.x, e, nis = self._correction(self.x, np.asarray(y, dtype=float), y_hat, K, chol)
+        _, _, y_hat, K, factor, P = update
+        self.x, e, nis, state, covariance = self._correction(self.x, np.asarray(y, dtype=float), y_hat, K, factor, P)
         self.P = P
-        return Estimate(self.x.copy(), P.copy(), e, nis)
+        return Estimate(state, covariance, e, nis)
 
 
 class SteadyStateKalmanFilter(_PredictCorrect):
