@@ -139,7 +139,7 @@ def test_cholesky_factor_is_lapacks_and_reports_the_first_pivot_that_is_not_posi
     """The kernels' written-out factorisation against LAPACK's dpotrf (scipy): the same lower
     factor of random SPD matrices of the sizes of S, and the same `info` for indefinite ones."""
     from scipy.linalg.lapack import dpotrf
-    from amb_core.estimators.kalman import cholesky_factor, cholesky_solve
+    from amb_core.small_linalg import cholesky_factor, cholesky_solve
     rng = np.random.default_rng(5)
     for n in (1, 2, 3):
         for _ in range(20):

@@ -1,6 +1,8 @@
 """Controllers that turn a state estimate into an amplifier command."""
 from __future__ import annotations
 
+from operator import mul, sub
+
 import numpy as np
 
 from .design import steady_state_for_output
@@ -14,9 +16,9 @@ class LQStateFeedback:
     model's input into the amplifier command (beam.linear.command_offset).
 
     `command` lies on the node graph's critical path and works on Python floats, not numpy:
-    back to back both take about 2 us for a 2x4 gain, but in the ring, where the controller
-    wakes once per sample with its caches cold, the numpy version's calls cost far more: the
-    controller's handling of an estimate took 49 us with it and 28-36 us without it
+    back to back the two take about the same (3 us for a 2x4 gain), but in the ring, where the
+    controller wakes once per sample with its caches cold, the numpy calls cost far more: the
+    controller's handling of an estimate took 49 us with them and 28-36 us without them
     (SCHED_FIFO stage trace of bench/graph_ring.py, against 14-16 us for the bare ring's
     controller, which computes nothing).
     """
@@ -36,5 +38,5 @@ class LQStateFeedback:
         self._gain_rows, self._x_ref, self._u_ref = self.K.tolist(), self.x_ref.tolist(), self.u_ref.tolist()
 
     def command(self, x_hat) -> list[float]:
-        error = [float(x) - r for x, r in zip(x_hat, self._x_ref)]
-        return [u - sum([k * e for k, e in zip(row, error)]) for u, row in zip(self._u_ref, self._gain_rows)]
+        error = list(map(sub, map(float, x_hat), self._x_ref))
+        return [u - sum(map(mul, row, error)) for u, row in zip(self._u_ref, self._gain_rows)]

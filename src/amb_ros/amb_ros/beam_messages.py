@@ -79,5 +79,5 @@ def command_message(amplifier: AmplifierMode, k: int, dt: float, u, store: dict 
                     key=None) -> tuple[str, object]:
     spec = command_spec(amplifier)
     msg = fill(message(store, key, spec.msg_class), k, dt)
-    setattr(msg, spec.field, array("d", (float(v) for v in u)))
+    setattr(msg, spec.field, array("d", u))
     return spec.topic, msg

@@ -57,8 +57,8 @@ def checked_values(values, length: int, what: str) -> list[float]:
     """The array of a message, if it has `length` finite entries."""
     if len(values) != length:
         raise Rejected(f"{what}: expected {length} values, got {len(values)}")
-    out = [float(v) for v in values]
-    if not all(math.isfinite(v) for v in out):
+    out = list(map(float, values))      # map, not a comprehension: on every node's critical path
+    if not all(map(math.isfinite, out)):
         raise Rejected(f"{what}: non-finite value")
     return out
 

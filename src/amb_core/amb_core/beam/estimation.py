@@ -25,7 +25,8 @@ from ..amplifier import AmplifierMode
 from ..design import sampled_noise
 from ..compiled import jitable, kernel
 from ..estimators import Estimate, ExtendedKalmanFilter, SteadyStateKalmanFilter
-from ..estimators.kalman import measurement_correction
+from ..estimators.kalman import measurement_correction, predicted_covariances
+from ..small_linalg import congruence
 from .design import BeamDesign
 from .flux_observer import flux_observer_of
 from .linear import DESIGN_COORDINATES, amplifier_of, command_offset, flux_to_current_coordinates, flux_to_current_transform
@@ -49,7 +50,7 @@ def euler_process(x, f, A, dt):
     return x + dt * np.array(f), np.eye(x.shape[0]) + dt * A
 
 
-@kernel
+@jitable
 def flux_state_process(x, u, dt, model, circuit, segments):
     """(x[k|k-1], F) of the flux-state EKFs for the amplifier command u."""
     xs = (x[0], x[1], x[2], x[3])
@@ -57,7 +58,7 @@ def flux_state_process(x, u, dt, model, circuit, segments):
     return euler_process(x, f, flux_state_jacobians(xs, u, model, circuit, segments)[0], dt)
 
 
-@kernel
+@jitable
 def angle_state_process(x, u, dt, model, circuit, segments):
     """(x[k|k-1], F) of the angle-state EKFs for the current references u."""
     xs = (x[0], x[1])
@@ -65,16 +66,46 @@ def angle_state_process(x, u, dt, model, circuit, segments):
     return euler_process(x, f, angle_state_jacobians(xs, u, model, circuit, segments)[0], dt)
 
 
-@kernel
+@jitable
 def flux_state_observation(x, model, circuit, segments):
     """(y_hat, C) of the flux-state EKFs."""
     return flux_state_output_with_jacobian((x[0], x[1], x[2], x[3]), model, circuit, segments)
 
 
-@kernel
+@jitable
 def angle_state_observation(x, model, circuit, segments):
     """(y_hat, C) of the angle-state EKFs."""
     return angle_state_output_with_jacobian(x)
+
+
+@kernel
+def flux_state_prediction(x, P, u, Qd, Rd, dt, model, circuit, segments):
+    """The `prediction` of ExtendedKalmanFilter for the flux-state EKFs, one kernel call."""
+    x_pred, F = flux_state_process(x, u, dt, model, circuit, segments)
+    y_hat, C = flux_state_observation(x_pred, model, circuit, segments)
+    P_pred, K, factor, P_post, info = predicted_covariances(P, F, Qd, C, Rd)
+    return x_pred, y_hat, P_pred, K, factor, P_post, info
+
+
+@kernel
+def angle_state_prediction(x, P, u, Qd, Rd, dt, model, circuit, segments):
+    """The `prediction` of ExtendedKalmanFilter for the angle-state EKFs, one kernel call."""
+    x_pred, F = angle_state_process(x, u, dt, model, circuit, segments)
+    y_hat, C = angle_state_observation(x_pred, model, circuit, segments)
+    P_pred, K, factor, P_post, info = predicted_covariances(P, F, Qd, C, Rd)
+    return x_pred, y_hat, P_pred, K, factor, P_post, info
+
+
+@kernel
+def flux_state_measurement_model(x, model, circuit, segments):
+    """flux_state_observation, for the EKF's correction without a prediction (its first)."""
+    return flux_state_observation(x, model, circuit, segments)
+
+
+@kernel
+def angle_state_measurement_model(x, model, circuit, segments):
+    """angle_state_observation, for the EKF's correction without a prediction (its first)."""
+    return angle_state_observation(x, model, circuit, segments)
 
 
 @jitable
@@ -83,7 +114,7 @@ def flux_to_current_estimate(x, P, model, circuit, segments):
     currents from eq. (13), the covariance through its Jacobian T (linear.flux_to_current_transform)."""
     y, C = flux_state_output_with_jacobian((x[0], x[1], x[2], x[3]), model, circuit, segments)
     T = flux_to_current_transform(C)
-    return np.array([x[0], x[1], y[1], y[2]]), np.dot(np.dot(T, P), T.T)
+    return np.array([x[0], x[1], y[1], y[2]]), congruence(T, P)
 
 
 @kernel
@@ -121,11 +152,11 @@ class BeamEstimator:
         fused_correction = None          # the EKF's own correction, reporting its states
         if coordinates == "angle":
             model = AngleStateModel(design.rig, circuit)
-            process, observation = angle_state_process.compiled(), angle_state_observation.compiled()
+            prediction, observation = angle_state_prediction.compiled(), angle_state_measurement_model.compiled()
             Q, P0 = design.Q, design.P_prior
         else:
             model = FluxStateModel(design.rig, circuit, amplifier_of(configuration))
-            process, observation = flux_state_process.compiled(), flux_state_observation.compiled()
+            prediction, observation = flux_state_prediction.compiled(), flux_state_measurement_model.compiled()
             if coordinates == "current":     # design coordinates -> the EKF's flux states, at its own bias point
                 x_flux_op = np.array(model.equilibrium(0.0, (design.rig.bias_current,) * 2))
                 T_inv = np.linalg.inv(flux_to_current_coordinates(model, x_flux_op))
@@ -137,10 +168,12 @@ class BeamEstimator:
             self._command_offset = np.zeros(2)
         tuples = (model.constants, circuit.constants, circuit.segments)
         x0 = np.asarray(x0, dtype=float)
-        process(x0, np.asarray(self._command_offset, dtype=float), dt, *tuples)   # loaded now, not in the first sample
+        Qd, Rd = sampled_noise(Q, design.R, dt)
+        P0 = np.array(P0, dtype=float)
+        prediction(x0, P0, np.asarray(self._command_offset, dtype=float), Qd, Rd, dt, *tuples)  # loaded now
         self.filter = ExtendedKalmanFilter(
-            lambda x, u: process(x, u, dt, *tuples), lambda x: observation(x, *tuples),
-            *sampled_noise(Q, design.R, dt), x0, P0,
+            None, lambda x: observation(x, *tuples), Qd, Rd, x0, P0,
+            prediction=lambda x, P, u, Qd, Rd: prediction(x, P, u, Qd, Rd, dt, *tuples),
             correction=fused_correction and (lambda *args: fused_correction(*args, *tuples)))
 
     def _input(self, command) -> np.ndarray:

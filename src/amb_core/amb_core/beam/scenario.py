@@ -62,6 +62,8 @@ class BeamScenario:
 def latest_change(changes: dict[int, float], first: int, last: int) -> float | None:
     """The reference that the changes of samples first..last leave in force, or None if none of
     them changes it (a loop that skips samples still applies the last change it skipped)."""
+    if first == last:        # lockstep: one sample at a time
+        return changes.get(first)
     hits = [k for k in changes if first <= k <= last]
     return changes[max(hits)] if hits else None
 

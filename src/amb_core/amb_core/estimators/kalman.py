@@ -12,23 +12,22 @@ that does not need the measurement (gain, P[k|k]) in `predict`, which the node r
 plant integrates. The matrices are 1x1 to 4x4, so a numpy call costs its fixed overhead, not
 its arithmetic, and in the node graph, where a node wakes once per sample with cold caches,
 several times its cost back to back. So the filter's matrix algebra runs as compiled kernels
-(amb_core.compiled), the covariance prediction with the whole measurement-independent half of
-the correction in one, the correction itself in another; the Cholesky factorisation and solves
-are written out (a kernel cannot call scipy's LAPACK wrappers; for 1 to 3 rows of S they are a
-handful of operations). As numpy and LAPACK calls (dposv) the beam EKF's prediction took
-40-53 us and its correction 14-21 us (bench/beam_step_cost.py, current4 and voltage).
+(amb_core.compiled) of written-out products and Cholesky solves (amb_core.small_linalg): the
+covariance prediction with the whole measurement-independent half of the correction in one,
+the correction itself in another. As numpy and LAPACK calls (dposv) the beam EKF's prediction
+took 40-53 us and its correction 14-21 us (bench/beam_step_cost.py, current4 and voltage).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
 linearised estimator of paper 000 §4), in deviations from an operating point.
 """
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
 from ..compiled import jitable, kernel
+from ..small_linalg import cholesky_factor, cholesky_solve, congruence, inner, product, product_with_vector
 
 
 class Estimate(NamedTuple):
@@ -55,52 +54,13 @@ class _PredictCorrect:
 
 
 @jitable
-def cholesky_factor(S):
-    """(L, info): the lower triangular L with S = L L^T, and as LAPACK's dpotrf reports it, 0,
-    or the (1-based) row whose pivot is not positive (S is not positive definite; nan included)."""
-    n = S.shape[0]
-    L = np.zeros((n, n))
-    for i in range(n):
-        for j in range(i + 1):
-            s = S[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i > j:
-                L[i, j] = s / L[j, j]
-            elif s > 0.0:
-                L[i, i] = math.sqrt(s)
-            else:
-                return L, i + 1
-    return L, 0
-
-
-@jitable
-def cholesky_solve(factor, b):
-    """S^-1 b from the lower triangular factor L of S = L L^T: forward, then back substitution."""
-    n = b.shape[0]
-    z = np.empty(n)
-    for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= factor[i, j] * z[j]
-        z[i] = s / factor[i, i]
-    w = np.empty(n)
-    for i in range(n - 1, -1, -1):
-        s = z[i]
-        for j in range(i + 1, n):
-            s -= factor[j, i] * w[j]
-        w[i] = s / factor[i, i]
-    return w
-
-
-@jitable
 def gain_and_posterior(P, C, Rd):
     """(K, Cholesky factor of S, P[k|k], info) from the prior P: S = C P C^T + R, the gain
     K = P C^T S^-1 of eq. (20) (row i of K is S^-1 times row i of P C^T, S being symmetric),
     P[k|k] in the Joseph form of eq. (21), symmetrised. info != 0: S is not positive definite
     (cholesky_factor), and K and P[k|k] are not computed."""
-    PCt = np.dot(P, C.T)
-    S = np.dot(C, PCt) + Rd
+    PCt = product(P, C.T)
+    S = product(C, PCt) + Rd
     factor, info = cholesky_factor(S)
     n = P.shape[0]
     K = np.zeros((n, S.shape[0]))
@@ -108,8 +68,8 @@ def gain_and_posterior(P, C, Rd):
         return K, factor, P, info
     for i in range(n):
         K[i] = cholesky_solve(factor, PCt[i])
-    I_KC = np.eye(n) - np.dot(K, C)
-    post = np.dot(np.dot(I_KC, P), I_KC.T) + np.dot(np.dot(K, Rd), K.T)
+    I_KC = np.eye(n) - product(K, C)
+    post = congruence(I_KC, P) + congruence(K, Rd)
     return K, factor, 0.5 * (post + post.T), info
 
 
@@ -119,13 +79,20 @@ def measurement_update(P, C, Rd):
     return gain_and_posterior(P, C, Rd)
 
 
-@kernel
-def prediction_update(P, F, Qd, C, Rd):
-    """P[k|k-1] = F P F^T + Q of eq. (18), and gain_and_posterior of it: all of a sample's
-    covariance algebra that does not need the measurement."""
-    P_pred = np.dot(np.dot(F, P), F.T) + Qd
+@jitable
+def predicted_covariances(P, F, Qd, C, Rd):
+    """(P[k|k-1], K, Cholesky factor of S, P[k|k], info): P[k|k-1] = F P F^T + Q of eq. (18),
+    and gain_and_posterior of it; all of a sample's covariance algebra that does not need the
+    measurement."""
+    P_pred = congruence(F, P) + Qd
     K, factor, P_post, info = gain_and_posterior(P_pred, C, Rd)
     return P_pred, K, factor, P_post, info
+
+
+@kernel
+def prediction_update(P, F, Qd, C, Rd):
+    """predicted_covariances."""
+    return predicted_covariances(P, F, Qd, C, Rd)
 
 
 @jitable
@@ -133,7 +100,7 @@ def measurement_correction(x, y, y_hat, K, factor):
     """(x[k|k], innovation e, NIS e^T S^-1 e) of eq. (19) from the prediction x[k|k-1], the
     measurement y, its prediction y_hat, the gain K of eq. (20) and the Cholesky factor of S."""
     e = y - y_hat
-    return x + np.dot(K, e), e, np.dot(e, cholesky_solve(factor, e))
+    return x + product_with_vector(K, e), e, inner(e, cholesky_solve(factor, e))
 
 
 @kernel
@@ -154,24 +121,33 @@ class ExtendedKalmanFilter(_PredictCorrect):
     or a second measurement of the same sample) computes them itself. Same arithmetic either
     way.
 
-    `correction` (default: the compiled kalman_correction) is what `correct` runs: a filter whose
-    estimate is reported in other coordinates (the beam's current coordinates) maps it in the same
-    kernel call, which in the node graph costs less than a second call."""
+    propagate(x, u) -> (x[k|k-1], F) and observe(x) -> (y_hat, C) are the process and
+    measurement models with their Jacobians (propagate may be None with a `prediction`). A
+    filter whose models are compiled too can give
+    each half of a sample as one kernel call instead, which saves a call's unboxing and boxing
+    of every argument and result (about 1.5-4 us each here) per model:
+    - prediction(x, P, u, Qd, Rd) -> (x[k|k-1], y_hat, P[k|k-1], K, factor of S, P[k|k], info):
+      its models and `predicted_covariances` (default: propagate, observe, prediction_update);
+      its caller loads it before the first sample;
+    - correction(x, y, y_hat, K, factor, P) -> the results of kalman_correction (the default),
+      for instance with the estimate reported in other coordinates (the beam's currents)."""
 
-    def __init__(self, propagate, observe, Qd: np.ndarray, Rd: np.ndarray, x0, P0, correction=None):
+    def __init__(self, propagate, observe, Qd: np.ndarray, Rd: np.ndarray, x0, P0, prediction=None,
+                 correction=None):
         self.propagate, self.observe = propagate, observe
         self.Qd, self.Rd = np.asarray(Qd, float), np.asarray(Rd, float)
         self.x = np.array(x0, dtype=float)
         self.P = np.array(P0, dtype=float)
         self._eye = np.eye(self.x.size)
         # the kernels are loaded (or compiled) and run now, not in the first sample
-        self._prediction, self._measurement = prediction_update.compiled(), measurement_update.compiled()
+        self._covariances, self._measurement = prediction_update.compiled(), measurement_update.compiled()
+        self._prediction = prediction or self._models_then_covariances
         self._correction = correction or kalman_correction.compiled()
         # (a prior whose S is not positive definite raises when it is used, not here)
         y_hat, C = self.observe(self.x)
         K = self._measurement(self.P, C, self.Rd)[0]
         self._correction(self.x, y_hat, y_hat, K, np.eye(y_hat.size), self.P)
-        self._prediction(self.P, self._eye, self.Qd, C, self.Rd)
+        self._covariances(self.P, self._eye, self.Qd, C, self.Rd)
         self._update = None     # _measurement_update() of the current (x, P), once computed
 
     def predict(self, u_prev) -> None:
@@ -180,11 +156,15 @@ class ExtendedKalmanFilter(_PredictCorrect):
         node can predict as soon as the command is known and only correct once the measurement
         arrives."""
         self._first = False
-        x_pred, F = self.propagate(self.x, u_prev)
-        self.x = np.asarray(x_pred, dtype=float)
-        y_hat, C = self.observe(self.x)
-        self.P, K, factor, P_post, info = self._prediction(self.P, F, self.Qd, C, self.Rd)
+        self.x, y_hat, self.P, K, factor, P_post, info = self._prediction(self.x, self.P, u_prev, self.Qd, self.Rd)
         self._update = self._checked_update(y_hat, K, factor, P_post, info)
+
+    def _models_then_covariances(self, x, P, u, Qd, Rd):
+        """The default `prediction`: the models, then the prediction_update kernel."""
+        x_pred, F = self.propagate(x, u)
+        x_pred = np.asarray(x_pred, dtype=float)
+        y_hat, C = self.observe(x_pred)
+        return (x_pred, y_hat, *self._covariances(P, F, Qd, C, Rd))
 
     def _measurement_update(self):
         """(x, P it belongs to, y_hat, K, Cholesky factor of S, P[k|k]): eqs. (19)-(21) without
