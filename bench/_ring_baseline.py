@@ -41,7 +41,7 @@ from amb_core.timing import LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
 from amb_ros.messages import fill, stamp
 from amb_ros.qos import GRAPH_QOS
-from amb_ros.scheduling import lower_process_priority, make_process_realtime
+from amb_ros.scheduling import freeze_heap, lower_process_priority, make_process_realtime
 from amb_ros.stage_trace import stage_trace
 from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
 
@@ -185,6 +185,7 @@ def main() -> int:
                                      lambda data: None, GRAPH_QOS, raw=True)
     executor = EventsExecutor()
     executor.add_node(node)
+    freeze_heap()     # as every node does before its loop (amb_ros.node_main)
     if role == "sink":
         lower_process_priority(DEFAULT_NICENESS)
     elif priority:

@@ -16,6 +16,8 @@ from rclpy.signals import SignalHandlerOptions
 
 from amb_core.config import EXIT_CONFIG, ConfigError
 
+from .scheduling import freeze_heap
+
 
 
 def run_node(node_class, argv=None) -> int:
@@ -37,6 +39,7 @@ def run_node(node_class, argv=None) -> int:
         executor = EventsExecutor()
         executor.add_node(node)
         node.set_scheduling()
+        freeze_heap()
         while stop["signal"] is None and node.exit_code is None:
             executor.spin_once(timeout_sec=0.1)
         node.drain(executor)

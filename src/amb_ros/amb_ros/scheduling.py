@@ -9,6 +9,7 @@ exist once rclpy is initialised: every thread of the process has to be changed.
 from __future__ import annotations
 
 import ctypes
+import gc
 import os
 
 PR_SET_TIMERSLACK = 29   # prctl(2)
@@ -40,6 +41,19 @@ def lower_process_priority(niceness: int) -> None:
             os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + niceness))
         except (ProcessLookupError, PermissionError):   # a thread that ended meanwhile
             pass
+
+
+def freeze_heap() -> None:
+    """Collect, then move every object the process holds so far (its modules: rclpy, numpy,
+    scipy, numba; its configuration) to the garbage collector's permanent generation, which
+    no collection traverses. Called once a node is set up, before its loop. Without it a full
+    collection of the setup's 150,000 objects came within the first second of a lockstep run,
+    in the estimator and in the plant, 89-97 ms each, a stall of the whole ring, and one of
+    351 ms in the recorder (measured with gc.callbacks in a 10,000-sample run); after the freeze
+    the collections of such a run traverse only what the loop allocates: none took over 0.5 ms
+    in the plant, estimator or controller."""
+    gc.collect()
+    gc.freeze()
 
 
 def make_process_realtime(priority: int) -> str:
