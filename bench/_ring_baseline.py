@@ -47,6 +47,7 @@ from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
 
 DT = 20e-6
 STALL_S = 0.2    # the real plant's stall_timeout
+GRAPH_CHECK_S = 0.2
 
 
 def main() -> int:
@@ -195,15 +196,21 @@ def main() -> int:
     if role == "plant" and rate_hz:
         threading.Thread(target=free_run, name="ticks", daemon=True).start()
     deadline = time.monotonic() + 600
+    next_graph_check = 0.0
     while not state["done"] and not stop and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05 if role == "plant" else 0.1)
-        if role == "plant" and not rate_hz and time.monotonic() - state["sent"] > STALL_S:
+        now = time.monotonic()
+        if role == "plant" and not rate_hz and now - state["sent"] > STALL_S:
             state["stalls"] += 1
             publish(state["k"])
-        if role != "plant" and node.count_publishers(topic("angle")) == 0 and state.get("seen_plant"):
-            break
-        if role != "plant" and node.count_publishers(topic("angle")) > 0:
-            state["seen_plant"] = True
+        # the other roles end when the plant has gone: a graph query, so not after every callback
+        # (a count_publishers call after each message cost the bare ring CPU the nodes never spend)
+        if role != "plant" and now >= next_graph_check:
+            next_graph_check = now + GRAPH_CHECK_S
+            plant_there = node.count_publishers(topic("angle")) > 0
+            if not plant_there and state.get("seen_plant"):
+                break
+            state["seen_plant"] = state.get("seen_plant") or plant_there
     if role == "plant":
         print(f"steps_per_s {steps / (time.perf_counter() - run_start):.1f} stalls {state['stalls']}", flush=True)
         if timing is not None:
