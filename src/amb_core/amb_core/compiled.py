@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
@@ -48,11 +49,24 @@ class kernel:
             import numba
             from numba.extending import register_jitable
             if not os.environ.get("NUMBA_CACHE_DIR"):
-                numba.config.CACHE_DIR = str(kernel_cache_dir())   # read as a cached function is made
+                cache = kernel_cache_dir()
+                numba.config.CACHE_DIR = str(cache)   # read as a cached function is made
+                remove_stale_caches(cache)
             while _unregistered:
                 register_jitable(_unregistered.pop())
             self._dispatcher = numba.njit(cache=True)(self.py_func)
         return self._dispatcher
+
+
+def remove_stale_caches(current: Path) -> None:
+    """Delete the kernel caches of earlier versions of the sources next to `current`, when it
+    lies in the package itself (a checkout being edited makes one per change, 0.5-3 MB each);
+    a user cache directory may serve several installed versions and is left alone."""
+    if current.parent != PACKAGE / "__pycache__":
+        return
+    for old in current.parent.glob("numba-*"):
+        if old != current:
+            shutil.rmtree(old, ignore_errors=True)
 
 
 def kernel_cache_dir() -> Path:
