@@ -38,5 +38,6 @@ class LQStateFeedback:
         self._gain_rows, self._x_ref, self._u_ref = self.K.tolist(), self.x_ref.tolist(), self.u_ref.tolist()
 
     def command(self, x_hat) -> list[float]:
-        error = list(map(sub, map(float, x_hat), self._x_ref))
+        values = x_hat.tolist() if isinstance(x_hat, np.ndarray) else map(float, x_hat)
+        error = list(map(sub, values, self._x_ref))
         return [u - sum(map(mul, row, error)) for u, row in zip(self._u_ref, self._gain_rows)]
