@@ -37,6 +37,8 @@ from rosgraph_msgs.msg import Clock
 
 from amb_bringup.recorder import DEFAULT_NICENESS
 from amb_bringup.stage_report import TRACE_SUFFIX
+from amb_core.beam.linear import CURRENT_STATE_NAMES
+from amb_core.beam.plant import TRUE_STATE_NAMES
 from amb_core.timing import LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
 from amb_ros.messages import fill, stamp
@@ -46,6 +48,11 @@ from amb_ros.stage_trace import stage_trace
 from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
 
 DT = 20e-6
+# the real messages' strings too, so that every message has the real one's size (beam_voltage:
+# the saturation EKF, reporting in current coordinates)
+ESTIMATOR = "ekf_saturation"
+ESTIMATE_NAMES = list(CURRENT_STATE_NAMES)
+TRUE_STATE_NAMES_LIST = list(TRUE_STATE_NAMES)
 STALL_S = 0.2    # the real plant's stall_timeout
 GRAPH_CHECK_S = 0.2
 
@@ -82,7 +89,7 @@ def main() -> int:
             marked_publish(pubs["flux_density"], "flux_density",
                            fill(amb_msg.FluxDensity(flux_density=[0.0, 0.0]), k, DT), k)
             marked_publish(pubs["sim/true_state"], "sim/true_state",
-                           fill(amb_msg.TrueState(state_names=["a"] * 6, state=[0.0] * 6), k, DT), k)
+                           fill(amb_msg.TrueState(state_names=TRUE_STATE_NAMES_LIST, state=[0.0] * 6), k, DT), k)
             marked_publish(clock, "/clock", Clock(clock=stamp(k, DT)), k)
             state["sent"] = time.monotonic()
 
@@ -144,7 +151,7 @@ def main() -> int:
 
         def estimate(k):
             marked_publish(pub, "state_estimate",
-                           fill(amb_msg.StateEstimate(estimator="x", state_names=["a"] * 4, state=[0.0] * 4,
+                           fill(amb_msg.StateEstimate(estimator=ESTIMATOR, state_names=ESTIMATE_NAMES, state=[0.0] * 4,
                                                       covariance=[0.0] * 16, innovation=[0.0] * 3), k, DT), k)
 
         def make(kind):
