@@ -25,7 +25,7 @@ from ..amplifier import AmplifierMode
 from ..design import sampled_noise
 from ..compiled import jitable, kernel
 from ..estimators import Estimate, ExtendedKalmanFilter, SteadyStateKalmanFilter
-from ..estimators.kalman import measurement_correction, predicted_covariances
+from ..estimators.kalman import measurement_correction, prediction_results
 from ..small_linalg import congruence
 from .design import BeamDesign
 from .flux_observer import flux_observer_of
@@ -82,18 +82,14 @@ def angle_state_observation(x, model, circuit, segments):
 def flux_state_prediction(x, P, u, Qd, Rd, dt, model, circuit, segments):
     """The `prediction` of ExtendedKalmanFilter for the flux-state EKFs, one kernel call."""
     x_pred, F = flux_state_process(x, u, dt, model, circuit, segments)
-    y_hat, C = flux_state_observation(x_pred, model, circuit, segments)
-    P_pred, K, factor, P_post, info = predicted_covariances(P, F, Qd, C, Rd)
-    return x_pred, y_hat, P_pred, K, factor, P_post, info
+    return prediction_results(x_pred, F, flux_state_observation(x_pred, model, circuit, segments), P, Qd, Rd)
 
 
 @kernel
 def angle_state_prediction(x, P, u, Qd, Rd, dt, model, circuit, segments):
     """The `prediction` of ExtendedKalmanFilter for the angle-state EKFs, one kernel call."""
     x_pred, F = angle_state_process(x, u, dt, model, circuit, segments)
-    y_hat, C = angle_state_observation(x_pred, model, circuit, segments)
-    P_pred, K, factor, P_post, info = predicted_covariances(P, F, Qd, C, Rd)
-    return x_pred, y_hat, P_pred, K, factor, P_post, info
+    return prediction_results(x_pred, F, angle_state_observation(x_pred, model, circuit, segments), P, Qd, Rd)
 
 
 @kernel

@@ -89,6 +89,15 @@ def predicted_covariances(P, F, Qd, C, Rd):
     return P_pred, K, factor, P_post, info
 
 
+@jitable
+def prediction_results(x_pred, F, observation, P, Qd, Rd):
+    """What a `prediction` of ExtendedKalmanFilter returns, from the process model's (x[k|k-1], F)
+    and the measurement model's observation = (y_hat, C) at x[k|k-1]."""
+    y_hat, C = observation
+    P_pred, K, factor, P_post, info = predicted_covariances(P, F, Qd, C, Rd)
+    return x_pred, y_hat, P_pred, K, factor, P_post, info
+
+
 @kernel
 def prediction_update(P, F, Qd, C, Rd):
     """predicted_covariances."""
