@@ -7,9 +7,12 @@ plant's RK4 substeps) in machine code, with bit-identical results: the beam plan
 67-78 us in Python and takes 12-15 us as a kernel in bench/beam_step_cost.py, and 87 against
 29 us in the node graph's stage trace (bench/graph_ring.py; docs/performance.md).
 
-Kernels take tuples, not arrays or named tuples: numba unboxes a tuple of floats cheaply, a
-named tuple argument cost 4 us per call (measured). They are cached on disk (`cache=True`), so a process
-loads them in about 0.3 s instead of compiling them for seconds.
+Kernels take a model's constants as plain tuples, not named tuples: numba unboxes a tuple of
+floats cheaply, a named tuple argument cost 4 us per call (measured); states and matrices go as
+float64 arrays. Every call still unboxes its arguments and boxes its results (1.5-4 us for the
+beam's kernels here), so a kernel does a whole step of its caller (a plant sample, an EKF
+prediction), not one formula. They are cached on disk (`cache=True`), so a process loads them
+in about 0.3 s instead of compiling them for seconds.
 
 numba invalidates a cached kernel only when the file that defines the kernel changes, not when
 a jitable function it compiled in from another file does. So the cache lives in a directory
