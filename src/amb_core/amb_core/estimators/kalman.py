@@ -132,9 +132,9 @@ class ExtendedKalmanFilter(_PredictCorrect):
 
     propagate(x, u) -> (x[k|k-1], F) and observe(x) -> (y_hat, C) are the process and
     measurement models with their Jacobians (propagate may be None with a `prediction`). A
-    filter whose models are compiled too can give
-    each half of a sample as one kernel call instead, which saves a call's unboxing and boxing
-    of every argument and result (about 1.5-4 us each here) per model:
+    filter whose models are compiled too can give each half of a sample as one kernel call
+    instead, which saves a call's unboxing and boxing of every argument and result (about
+    1.5-4 us each here) per model:
     - prediction(x, P, u, Qd, Rd) -> (x[k|k-1], y_hat, P[k|k-1], K, factor of S, P[k|k], info):
       its models and `predicted_covariances` (default: propagate, observe, prediction_update);
       its caller loads it before the first sample;
