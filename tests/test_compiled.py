@@ -36,3 +36,21 @@ def test_the_cache_directory_changes_with_the_sources(tmp_path, monkeypatch):
     (tmp_path / "a.py").write_text("x = 2\n")
     assert compiled.kernel_cache_dir().name != first
     assert before.startswith("numba-") and first.startswith("numba-")
+
+
+def test_warm_kernels_runs_once_per_cache_and_reports_a_bad_scenario_in_one_line(tmp_path, monkeypatch, capsys):
+    """`./amb-hil` calls it on every command: with --if-cold it compiles only into a cache
+    directory that has no marker yet; a scenario it cannot read is one error line, status 2."""
+    from amb_core.beam import warm_kernels
+    warmed = []
+    monkeypatch.setattr(warm_kernels, "active_cache_dir", lambda: tmp_path / "numba-x")
+    monkeypatch.setattr(warm_kernels, "warm", lambda paths: warmed.append(list(paths)))
+    assert warm_kernels.main(["--if-cold", "a.yaml"]) == 0
+    assert warm_kernels.main(["--if-cold", "a.yaml"]) == 0
+    assert warmed == [["a.yaml"]] and (tmp_path / "numba-x" / warm_kernels.MARKER).exists()
+    monkeypatch.undo()
+    monkeypatch.setattr(warm_kernels, "active_cache_dir", lambda: tmp_path / "numba-y")
+    assert warm_kernels.main([str(tmp_path / "missing.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("amb-hil: error: ") and "missing.yaml" in err[-1]
+    assert not (tmp_path / "numba-y" / warm_kernels.MARKER).exists()

@@ -72,6 +72,11 @@ def remove_stale_caches(current: Path) -> None:
             shutil.rmtree(old, ignore_errors=True)
 
 
+def active_cache_dir() -> Path:
+    """Where the kernels are cached: NUMBA_CACHE_DIR if set, else kernel_cache_dir()."""
+    return Path(os.environ.get("NUMBA_CACHE_DIR") or kernel_cache_dir())
+
+
 def kernel_cache_dir() -> Path:
     """__pycache__/numba-<hash of the package's sources> in the package, or in the user's cache
     directory where the package is not writable (a system install)."""
