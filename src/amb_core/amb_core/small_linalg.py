@@ -3,11 +3,10 @@
 
 In a kernel, np.dot on 2-D operands calls BLAS through scipy (dgemm, dgemv), whose dispatch
 and buffer handling are made for large matrices; LAPACK's Cholesky routines cannot be called
-from a kernel at all. For matrices this small a loop is a few dozen multiply-adds, and it
-stays inside the kernel's own code: the beam EKF's prediction and correction took 17-21 and
-8-12 us with np.dot and its loops 
-(bench/beam_step_cost.py). Sums run in index order, so the results do not depend on a BLAS
-build.
+from a kernel at all. For matrices this small a loop is a few dozen multiply-adds that stay
+inside the kernel's own code. Back to back the loops cost what np.dot did (bench/
+beam_step_cost.py printed the beam EKF's prediction at 17-23 us and its correction at 8-12 us
+either way); their sums run in index order, so the results do not depend on a BLAS build.
 """
 from __future__ import annotations
 

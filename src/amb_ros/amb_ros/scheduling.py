@@ -46,12 +46,12 @@ def lower_process_priority(niceness: int) -> None:
 def freeze_heap() -> None:
     """Collect, then move every object the process holds so far (its modules: rclpy, numpy,
     scipy, numba; its configuration) to the garbage collector's permanent generation, which
-    no collection traverses. Called once a node is set up, before its loop. Without it a full
-    collection of the setup's 150,000 objects came within the first second of a lockstep run,
-    in the estimator and in the plant, 89-97 ms each, a stall of the whole ring, and one of
-    351 ms in the recorder (measured with gc.callbacks in a 10,000-sample run); after the freeze
-    the collections of such a run traverse only what the loop allocates: none took over 0.5 ms
-    in the plant, estimator or controller."""
+    no collection traverses. Called once a node is set up, before its loop. A full collection
+    of what the estimator node holds took 127 ms, 0.00 ms after the freeze (bench/gc_pause.py).
+    Without the freeze such a collection came within the first second of a lockstep run, in
+    the estimator and in the plant (89-97 ms each, a stall of the whole ring) and in the
+    recorder (351 ms); after it, no collection of such a run took over 0.5 ms in the plant,
+    estimator or controller (a 10,000-sample run instrumented with gc.callbacks)."""
     gc.collect()
     gc.freeze()
 

@@ -8,8 +8,8 @@ currents are inputs: x = (theta, theta_dot).
 Both take a magnetic circuit (saturating or ideal iron), so the "saturation" and "classical"
 EKFs and the plant share one set of equations. The derivatives and outputs are module
 functions marked jitable: the plant's and the EKFs' compiled kernels (amb_core.compiled) run
-the same code. In Python they work on plain floats, once or twice per EKF sample; the
-per-sample methods turn a numpy state into Python floats first (`_floats`; the derivatives
+the same code. In Python (the designs' linearisation, the model methods) they work on plain
+floats; the methods turn a numpy state into Python floats first (`_floats`; the derivatives
 leave that to their caller): arithmetic on
 numpy float64 scalars gives the same IEEE results but costs several times as much per
 operation (output_with_jacobian: 4.4 us on numpy scalars, 2.8 us after tolist(), measured).

@@ -15,7 +15,8 @@ several times its cost back to back. So the filter's matrix algebra runs as comp
 (amb_core.compiled) of written-out products and Cholesky solves (amb_core.small_linalg): the
 covariance prediction with the whole measurement-independent half of the correction in one,
 the correction itself in another. As numpy and LAPACK calls (dposv) the beam EKF's prediction
-took 40-53 us and its correction 14-21 us (bench/beam_step_cost.py, current4 and voltage).
+took 56-58 us and its correction 16 us, as kernels 15-16 and 10-11 us (bench/beam_step_cost.py,
+run 13 of docs/performance.md; current4 and voltage).
 
 `SteadyStateKalmanFilter` is the linear filter with a constant gain (the steady-state
 linearised estimator of paper 000 §4), in deviations from an operating point.
