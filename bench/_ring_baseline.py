@@ -1,8 +1,9 @@
 """Baseline of bench/graph_ring.py: minimal rclpy processes that only pass the beam graph's
 topics around the lockstep ring, with the same types, array sizes and QoS as the real nodes,
 plus one raw subscriber on every topic standing in for the recorder. No physics, no filter.
-Scheduling as in the real graph: the sink at the recorder's niceness, the ring roles at
-PRIORITY (SCHED_FIFO; 0 or absent: ordinary), as `realtime_priority` sets it for the nodes.
+Scheduling as in the real graph: each role in a session of its own (bench/graph_ring.py starts
+them so), the sink at the recorder's niceness (its autogroup too, amb_ros.scheduling), the ring
+roles at PRIORITY (SCHED_FIFO; 0 or absent: ordinary), as `realtime_priority` sets it for the nodes.
 
     python bench/_ring_baseline.py ROLE STEPS NAMESPACE [PRIORITY [RATE_HZ TICK_SPIN [TRACE_DIR]]]
     ROLE: plant | estimator | controller | sink

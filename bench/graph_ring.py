@@ -1,6 +1,7 @@
 """Lockstep throughput of the real node graph against a bare ring, and free-running timing.
 
-In one run, for ordinary scheduling and for SCHED_FIFO (`--realtime-priority`, the ring's
+Every process of the bench, bare or real, runs in a session (and so an autogroup) of its own,
+as `amb-hil run` starts the nodes. In one run, for ordinary scheduling and for SCHED_FIFO (`--realtime-priority`, the ring's
 processes at RT_PRIORITY, baseline and real alike), baseline and real alternating REPEATS times
 (medians reported; single runs on this machine vary by 20-30%):
 1. baseline: bench/_ring_baseline.py, four minimal rclpy processes (plant, estimator,
@@ -65,11 +66,11 @@ def bare_ring(steps: int, priority: int = 0, rate_hz: float = 0.0, tick_spin: fl
     script = str(ROOT / "bench" / "_ring_baseline.py")
     args = [str(steps), ns, str(priority), str(rate_hz), str(tick_spin), str(trace_dir or "")]
     others = {role: subprocess.Popen([sys.executable, script, role, *args], env=graph_environment(),
-                                     stdout=subprocess.PIPE, text=True)
+                                     stdout=subprocess.PIPE, text=True, start_new_session=True)
               for role in ("sink", "controller", "estimator")}
     try:
         out = subprocess.run([sys.executable, script, "plant", *args], capture_output=True,
-                             text=True, env=graph_environment(), timeout=900).stdout
+                             text=True, env=graph_environment(), timeout=900, start_new_session=True).stdout
     except subprocess.TimeoutExpired:
         out = ""
     finally:
@@ -113,11 +114,11 @@ def mixed(steps: int, scenario: Path, tmp: Path, real: set[str]) -> float:
 
     def bare(role, out=subprocess.DEVNULL):
         return subprocess.Popen([sys.executable, script, role, str(steps), "/amb"], env=env, stdout=out,
-                                stderr=out, text=True)
+                                stderr=out, text=True, start_new_session=True)
 
     def node(exe, *extra, out=subprocess.DEVNULL):
         return subprocess.Popen([str(exe.path), "--ros-args", "--params-file", str(params), *extra], env=env,
-                                stdout=out, stderr=out, text=True)
+                                stdout=out, stderr=out, text=True, start_new_session=True)
 
     others = [bare("sink")]
     others.append(node(CONTROLLER) if "controller" in real else bare("controller"))

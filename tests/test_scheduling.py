@@ -22,15 +22,16 @@ threads = []
 for tid in os.listdir("/proc/self/task"):
     fields = open(f"/proc/self/task/{tid}/stat").read().rsplit(")", 1)[1].split()
     threads.append((int(fields[38]), int(fields[16])))
-print(json.dumps({"refused": refused or "", "threads": threads}))
+group = open("/proc/self/autogroup").read().split() if os.path.exists("/proc/self/autogroup") else []
+print(json.dumps({"refused": refused or "", "threads": threads, "autogroup_nice": int(group[-1]) if group else None}))
 node.destroy_node()
 rclpy.shutdown()
 """
 
 
-def probe(action: str, value: int) -> dict:
+def probe(action: str, value: int, own_session: bool = False) -> dict:
     proc = subprocess.run([sys.executable, "-c", PROBE, action, str(value)], capture_output=True, text=True,
-                          timeout=60, env=dict(os.environ))
+                          timeout=60, env=dict(os.environ), start_new_session=own_session)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
@@ -40,6 +41,27 @@ def test_lower_priority_reaches_every_thread_of_the_process():
     assert len(result["threads"]) > 3                       # main thread plus the middleware's
     base = os.getpriority(os.PRIO_PROCESS, 0)
     assert all(nice == min(19, base + 7) for _, nice in result["threads"]), result
+
+
+def own_autogroup_nice() -> int | None:
+    """The nice value of this test process's autogroup (None: a kernel without autogroups)."""
+    if not os.path.exists("/proc/self/autogroup"):
+        return None
+    return int(open("/proc/self/autogroup").read().split()[-1])
+
+
+def test_lower_priority_lowers_the_autogroup_of_a_session_leader_only():
+    # `amb-hil run` starts each node in a session, and so an autogroup, of its own: the
+    # fair scheduler weighs autogroups against each other first, so a recorder's nice value
+    # alone would not rank it below the other nodes
+    leader = probe("nice", 7, own_session=True)
+    member = probe("nice", 7)
+    group_nice = own_autogroup_nice()
+    if group_nice is None:     # no autogroups: nothing to lower, and nothing reported
+        assert leader["autogroup_nice"] is None and member["autogroup_nice"] is None
+    else:
+        assert leader["autogroup_nice"] == 7, leader
+        assert member["autogroup_nice"] == group_nice == own_autogroup_nice(), member   # the shared group is left alone
 
 
 def test_realtime_priority_reaches_every_thread_or_is_refused_with_a_reason():

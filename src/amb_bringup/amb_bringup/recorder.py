@@ -16,7 +16,8 @@ The recorder runs at a lower CPU priority (`niceness`, default 10): it is not on
 path, and on a machine with fewer cores than busy graph processes every time slice it takes
 from the plant, estimator or controller delays the ring. It still gets every core cycle they
 leave idle, and the back-pressure (lockstep) or the topics' deep history (free-running) covers
-the moments it lags.
+the moments it lags. Leading a session of its own (as `amb-hil run` starts it), it lowers its
+autogroup as well (amb_ros.scheduling.lower_own_autogroup).
 
 Parameters: out (path of the .mcap), topic_namespace (/amb), scenario (YAML path, attached),
 niceness (added to the process's nice value; 0 = unchanged).

@@ -35,12 +35,36 @@ def _threads() -> list[int]:
 
 def lower_process_priority(niceness: int) -> None:
     """Add `niceness` (> 0) to the nice value of every thread of this process, so that it only
-    gets the CPU time that more important processes leave."""
+    gets the CPU time that more important processes leave. A process that leads a session of
+    its own (`amb-hil run` starts every node so) also lowers its autogroup, see
+    lower_own_autogroup: without that the nice value has no effect against the other nodes."""
     for tid in _threads():
         try:
             os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + niceness))
         except (ProcessLookupError, PermissionError):   # a thread that ended meanwhile
             pass
+    lower_own_autogroup(niceness)
+
+
+def lower_own_autogroup(niceness: int) -> bool:
+    """Give this process's autogroup the nice value `niceness`, if the process leads a session
+    of its own (and so is alone in its autogroup); True if it did.
+
+    With autogroups (CONFIG_SCHED_AUTOGROUP, /proc/sys/kernel/sched_autogroup_enabled = 1, the
+    default of desktop distributions and of this machine) the fair scheduler first shares the
+    CPU between autogroups, one per session, by the group's nice value, and only within a group
+    by the threads' nice values (sched(7)). A thread's nice value then only ranks it against the
+    processes of its own session: a node in a session of its own with nice 10 but group nice 0
+    competes with the other nodes at full weight. The autogroup of a process that does not lead
+    its session is the terminal's or launcher's, shared with other programs, and is left alone."""
+    if os.getsid(0) != os.getpid():
+        return False
+    try:
+        with open("/proc/self/autogroup", "w") as f:
+            f.write(str(min(19, niceness)))
+    except OSError:     # no autogroup support in this kernel
+        return False
+    return True
 
 
 def freeze_heap() -> None:
