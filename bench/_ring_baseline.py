@@ -112,6 +112,7 @@ def main() -> int:
         latest = {"step": None}
 
         def on_free_command(msg):
+            trace.mark("in", "voltage_command", msg.step)
             with lock:
                 sent = sent_at.pop(msg.step, None)
                 if sent is not None:
