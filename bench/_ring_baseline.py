@@ -7,11 +7,12 @@ roles at PRIORITY (SCHED_FIFO; 0 or absent: ordinary), as `realtime_priority` se
 
     python bench/_ring_baseline.py ROLE STEPS NAMESPACE [PRIORITY [RATE_HZ TICK_SPIN [TRACE_DIR]]]
     ROLE: plant | estimator | controller | sink
-The plant role prints "steps_per_s <value> stalls <count>" when done; the plant, estimator and
+The plant role prints "steps_per_s <value> stalls <count>" when done, the rate from the first
+command of sample 0 (the loop closed) to the last, as plant_sim counts; the plant, estimator and
 controller roles print "turnaround_p50_us <value>", measured as the real nodes measure theirs
 (amb_ros.graph_node: input callback to the return of the answering publish).
-With RATE_HZ > 0 the ring is free-running, as `amb-hil run --rate-hz` runs the graph: the plant
-ticks in a thread of its own (one priority above the others under SCHED_FIFO) with the real
+With RATE_HZ > 0 the ring is free-running, as `amb-hil run --rate-hz` runs the graph: once
+sample 0 is answered the plant ticks in a thread of its own (one priority above the others under SCHED_FIFO) with the real
 plant's wait (amb_core.timing.wait_until, polling the last TICK_SPIN s) and counts (LoopTiming),
 and prints "free <key> <value> ..." with LoopTiming's summary; the estimator answers a sample as
 soon as its sensors are in.
@@ -77,7 +78,7 @@ def main() -> int:
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(f"baseline_{role}")
     topic = lambda name: full_name(ns, name)  # noqa: E731
-    state = {"done": False, "k": 0, "sent": 0.0, "stalls": 0}
+    state = {"done": False, "k": 0, "sent": 0.0, "stalls": 0, "run_start": None}
     turnarounds: list[float] = []
     if role == "plant":
         pubs = {n: node.create_publisher(getattr(amb_msg, t), topic(n), GRAPH_QOS) for n, t in SENSOR_TOPICS.items()}
@@ -94,9 +95,17 @@ def main() -> int:
             marked_publish(clock, "/clock", Clock(clock=stamp(k, DT)), k)
             state["sent"] = time.monotonic()
 
+        def loop_closed(msg) -> bool:
+            """The first command of sample 0: as the real plant, the rate counts from here."""
+            if msg.step != 0 or state["run_start"] is not None:
+                return False
+            state["run_start"] = time.perf_counter()
+            return True
+
         def on_command(msg):
             start = time.perf_counter()
             trace.mark("in", "voltage_command", msg.step)
+            loop_closed(msg)
             if msg.step != state["k"]:
                 return
             if state["k"] == steps:
@@ -116,9 +125,11 @@ def main() -> int:
             with lock:
                 sent = sent_at.pop(msg.step, None)
                 if sent is not None:
-                    timing.latency(time.monotonic() - sent)
+                    timing.answered(msg.step, time.monotonic() - sent)
                 if latest["step"] is None or msg.step > latest["step"]:
                     latest["step"] = msg.step
+            if loop_closed(msg):    # as the real plant: the ticks start once sample 0 is answered
+                threading.Thread(target=free_run, name="ticks", daemon=True).start()
 
         def free_run():   # the real plant's tick loop (amb_plant_node.plant_sim.free_run) without the physics
             if priority:
@@ -128,10 +139,11 @@ def main() -> int:
             deadline = last_tick + period
             while state["k"] < steps and not stop:
                 wait_until(deadline, tick_spin)
+                trace.mark("tick", "tick", state["k"] + 1)
                 start, now = time.perf_counter(), time.monotonic()
                 deadline += period
                 with lock:
-                    timing.tick(now - last_tick, LoopTiming.outcome(latest["step"], state["k"]))
+                    timing.tick(now - last_tick, latest["step"], state["k"])
                     state["k"] += 1
                     sent_at[state["k"]] = time.monotonic()
                 last_tick = now
@@ -143,9 +155,6 @@ def main() -> int:
                                  on_free_command if rate_hz else on_command, GRAPH_QOS)
         while pubs["angle"].get_subscription_count() < 2 or node.count_publishers(topic("voltage_command")) < 1:
             rclpy.spin_once(node, timeout_sec=0.05)
-        time.sleep(0.5)
-        run_start = time.perf_counter()
-        sent_at[0] = time.monotonic()
         publish(0)
     elif role == "estimator":
         pub = node.create_publisher(amb_msg.StateEstimate, topic("state_estimate"), GRAPH_QOS)
@@ -202,14 +211,12 @@ def main() -> int:
         refused = make_process_realtime(priority)
         if refused:
             print(refused, file=sys.stderr)
-    if role == "plant" and rate_hz:
-        threading.Thread(target=free_run, name="ticks", daemon=True).start()
     deadline = time.monotonic() + 600
     next_graph_check = 0.0
     while not state["done"] and not stop and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05 if role == "plant" else 0.1)
         now = time.monotonic()
-        if role == "plant" and not rate_hz and now - state["sent"] > STALL_S:
+        if role == "plant" and (not rate_hz or state["run_start"] is None) and now - state["sent"] > STALL_S:
             state["stalls"] += 1
             publish(state["k"])
         # the other roles end when the plant has gone: a graph query, so not after every callback
@@ -221,7 +228,8 @@ def main() -> int:
                 break
             state["seen_plant"] = state.get("seen_plant") or plant_there
     if role == "plant":
-        print(f"steps_per_s {steps / (time.perf_counter() - run_start):.1f} stalls {state['stalls']}", flush=True)
+        rate = steps / (time.perf_counter() - state["run_start"]) if state["run_start"] else float("nan")
+        print(f"steps_per_s {rate:.1f} stalls {state['stalls']}", flush=True)
         if timing is not None:
             print("free " + " ".join(f"{k} {v}" for k, v in timing.summary().items()), flush=True)
     if turnarounds:

@@ -16,7 +16,9 @@ processes at RT_PRIORITY, baseline and real alike), baseline and real alternatin
 3. free-running at 1 kHz: ordinary, SCHED_FIFO, SCHED_FIFO with a polled tick (`--tick-spin`):
    share of commands on time, period error, latency; each next to the bare ring free-running at
    the same settings (its plant ticks as the real one does), which is what the middleware and
-   the machine allow with no work in the nodes;
+   the machine allow with no work in the nodes; then one traced run each, real and bare: the
+   stages of all samples and of the late ones (amb_bringup.stage_report.late_samples), which
+   says where a command that missed its tick lost the time;
 4. where the time goes (ordinary scheduling): real and bare processes swapped role by role
    (real plant with a bare estimator and controller, the reverse, the real nodes with a bare
    sink instead of the recorder), the combinations interleaved, REPEATS runs each, medians.
@@ -40,7 +42,7 @@ import yaml
 
 from amb_bringup.bag_runs import last_diagnostics, read_by_step
 from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, graph_environment, run_graph, write_params
-from amb_bringup.stage_report import load_traces, stages
+from amb_bringup.stage_report import late_samples, load_traces, stages
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 3
@@ -187,12 +189,23 @@ def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
             "traced": f"real {traced_rate:.0f}, bare {bare_traced_rate:.0f} samples/s; {failure or 'ok'}"}
 
 
-def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin: float) -> tuple[str, dict, dict]:
-    """The real graph free-running at 1 kHz, and the bare ring at the same settings just before."""
+def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin: float) -> tuple[str, dict, dict, str]:
+    """The real graph free-running at 1 kHz, and the bare ring at the same settings just before;
+    then one more traced run each: the stages of all samples and of the late ones."""
     bare = bare_free_running(steps, priority, tick_spin)
     failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0,
                            realtime_priority=priority, tick_spin=tick_spin)
-    return failure, plant_diagnostics(tmp / "free.mcap"), bare
+    diagnostics = plant_diagnostics(tmp / "free.mcap")
+    real_dir, bare_dir = tmp / f"free_trace_{priority}_{tick_spin:g}", tmp / f"free_bare_trace_{priority}_{tick_spin:g}"
+    run_graph(scenario, "ekf_saturation", tmp / "free_traced.mcap", timeout_s=900, rate_hz=1000.0,
+              realtime_priority=priority, tick_spin=tick_spin, trace_dir=real_dir)
+    bare_ring(steps, priority, 1000.0, tick_spin, trace_dir=bare_dir)
+    real, bare_traces = load_traces(real_dir), load_traces(bare_dir)
+    real_late, bare_late = late_samples(real), late_samples(bare_traces)
+    table = stage_table([("bare", stages(bare_traces)), ("real", stages(real)),
+                         (f"bare late ({len(bare_late)})", stages(bare_traces, only=bare_late)),
+                         (f"real late ({len(real_late)})", stages(real, only=real_late))], "    ")
+    return failure, diagnostics, bare, table
 
 
 def number(value) -> str:
@@ -227,28 +240,36 @@ def print_lockstep(label: str, r: dict, steps: int) -> None:
         parts = "  ".join(f"{role} {v:6.0f}" for role, v in medians.items())
         print(f"    {side:8s} {parts}   period {period:6.0f}   rest {period - sum(medians.values()):6.0f}")
     print(f"  stages of one more run each, bare and real, with the stage trace ({r['traced']}), p50 [us]:")
-    print(stages_side_by_side(r["bare_stages"], r["stages"], indent="    "), flush=True)
+    print(stage_table([("bare", r["bare_stages"]), ("real", r["stages"])], "    ", difference=True), flush=True)
 
 
-def stages_side_by_side(bare: list, real: list, indent: str) -> str:
-    """The stage rows of a bare and a real run by label (the bare ring marks under the real
-    nodes' names): p50 of each and the difference; '-' where one has no such row."""
-    bare_p50 = {row.label: row.p50_us for row in bare}
-    lines = [f"{indent}{'stage':64s} {'bare':>8s} {'real':>8s} {'real-bare':>9s}"]
-    for row in real:
-        b = bare_p50.get(row.label)
-        extra = f"{b:8.1f} {row.p50_us:8.1f} {row.p50_us - b:9.1f}" if b is not None else f"{'-':>8s} {row.p50_us:8.1f} {'-':>9s}"
-        lines.append(f"{indent}{row.label:64s} {extra}")
+def stage_table(columns: list[tuple[str, list]], indent: str, difference: bool = False) -> str:
+    """Stage rows of several traced runs by label (the bare ring marks under the real nodes'
+    names), the p50 of each column, with `difference` the last column minus the one before;
+    '-' where a column has no such row. Rows in the order of the real run (columns[1])."""
+    p50 = [{row.label: row.p50_us for row in rows} for _, rows in columns]
+    width = max(9, *(len(title) for title, _ in columns))
+    head = "".join(f" {title:>{width}s}" for title, _ in columns) + (f" {'difference':>{width}s}" if difference else "")
+    lines = [f"{indent}{'stage':72s}{head}"]
+    for row in columns[1][1]:
+        values = [column.get(row.label) for column in p50]
+        if difference:
+            values.append(values[-1] - values[-2] if None not in values[-2:] else None)
+        lines.append(f"{indent}{row.label:72s}" + "".join(f" {'-':>{width}s}" if v is None else f" {v:{width}.1f}"
+                                                          for v in values))
     return "\n".join(lines)
 
 
-def print_free_running(label: str, failure: str, free: dict, bare: dict, steps: int) -> None:
+def print_free_running(label: str, failure: str, free: dict, bare: dict, table: str, steps: int) -> None:
     print(f"free-running at 1 kHz, {label} (nodes report: {free.get('scheduling', '?')}), {steps} samples: "
           f"{failure or 'ok'}; the bare ring at the same settings just before:")
     print(f"  {'':34s} {'real':>12s} {'bare':>12s}")
     for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
                 "period_error_max_us", "latency_p50_us", "latency_p99_us"):
-        print(f"  {key:34s} {number(free.get(key)):>12s} {number(bare.get(key)):>12s}", flush=True)
+        print(f"  {key:34s} {number(free.get(key)):>12s} {number(bare.get(key)):>12s}")
+    print("  stages of one more run each, bare and real, with the stage trace, p50 [us] over the samples of the "
+          "run's middle and over those of them whose command missed the next tick (late; how many):")
+    print(table, flush=True)
 
 
 def main() -> int:

@@ -14,7 +14,7 @@ import rclpy
 from mcap.reader import make_reader
 
 from amb_bringup.bag_runs import bag_to_run, last_diagnostics, read_by_step
-from amb_bringup.stage_report import SKIP_SHARE, load_traces, stages
+from amb_bringup.stage_report import SKIP_SHARE, late_samples, load_traces, stages
 from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, RECORDER, run_graph
 from amb_core.beam.closed_loop import run_beam
 from amb_core.beam.design import design_beam
@@ -217,7 +217,7 @@ def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
     scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.004, step_time=0.002)
     bag = tmp_path / "free.mcap"
     failure, code = run_graph(scenario_file, "steady_state", bag, timeout_s=120, rate_hz=500.0,
-                              realtime_priority=10, tick_spin=0.0005)
+                              realtime_priority=10, tick_spin=0.0005, trace_dir=tmp_path / "trace")
     assert failure == "" and code == 0
     steps = load_beam_scenario(scenario_file).steps
     data = read_by_step(bag, {"truth": "/amb/sim/true_state", "angle": "/amb/angle"})
@@ -231,6 +231,14 @@ def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
     assert int(last["on_time"]) + int(last["late"]) + int(last["missing"]) == ticks
     for key in ("period_p50_us", "period_p99_us", "period_error_p99_us", "latency_p99_us", "on_time_share"):
         assert key in last
+    # the trace: one tick mark per tick, each after the publish of the sample before it; the
+    # commands it finds after their next tick are ticks the plant counted late (or missing)
+    traces = load_traces(tmp_path / "trace")
+    plant = traces["plant_sim"]
+    tick_marks = {k: t for (kind, _, k), t in plant.items() if kind == "tick"}
+    assert sorted(tick_marks) == list(range(1, steps + 2))
+    assert all(t > plant["publish_end", "angle", k - 1] for k, t in tick_marks.items())
+    assert len(late_samples(traces)) <= int(last["late"]) + int(last["missing"])
 
 
 def test_run_command_prints_the_metrics_from_the_bag(tmp_path):

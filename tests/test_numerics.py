@@ -34,11 +34,17 @@ def test_reference_equilibrium_holds_the_output_with_symmetric_effort():
 def test_loop_timing_counts_and_percentiles():
     t = LoopTiming(nominal_period=1e-3)
     periods = [1e-3] * 98 + [1.5e-3, 3e-3]
-    outcomes = ["on_time"] * 97 + ["late", "late", "missing"]
-    for p, o in zip(periods, outcomes):
-        t.tick(p, o)
-    for lat in np.linspace(100e-6, 200e-6, 101):
-        t.latency(lat)
+    # sample k is made by tick k (sample 0 before the first tick); the tick after sample k is on
+    # time if the command of k came before it. The commands of samples 40 and 70 come after
+    # their tick (late), that of sample 90 never (missing); the others come in time.
+    latency = iter(np.linspace(100e-6, 200e-6, 99))       # one per command that comes
+    for k, p in enumerate(periods):
+        if k not in (40, 70, 90):
+            t.answered(k, next(latency))
+        t.tick(p, k if k not in (40, 70, 90) else k - 1, previous_sample=k)
+        if k in (40, 70):
+            t.answered(k, next(latency))
+    assert next(latency, None) is None
     s = t.summary()
     assert (s["ticks"], s["on_time"], s["late"], s["missing"]) == (100, 97, 2, 1)
     assert s["on_time_share"] == pytest.approx(0.97)

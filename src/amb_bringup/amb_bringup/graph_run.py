@@ -30,7 +30,7 @@ from amb_ros.topics import DEFAULT_NAMESPACE
 from .bag_runs import bag_to_run
 from .cli_paths import repo_root
 from .sim_report import print_scenario, stability_warnings
-from .stage_report import format_stages, load_traces, stages, trace_file
+from .stage_report import format_stages, late_samples, load_traces, stages, trace_file
 
 STOP_TIMEOUT_S = 10.0
 
@@ -244,8 +244,12 @@ def main(args) -> int:
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
     if trace_dir is not None:
-        rows = stages(load_traces(trace_dir))
-        print(f"where the samples' time went (stage trace in {trace_dir}):\n{format_stages(rows)}\n")
+        traces = load_traces(trace_dir)
+        print(f"where the samples' time went (stage trace in {trace_dir}):\n{format_stages(stages(traces))}\n")
+        late = late_samples(traces)
+        if late:
+            print(f"where the {len(late)} samples whose command missed the next tick lost the time:\n"
+                  f"{format_stages(stages(traces, only=late))}\n")
     if estimator is None:
         return report_bearing_bag(args, scenario, bag, failure)
     design = design_beam(scenario.rig, scenario.setup)

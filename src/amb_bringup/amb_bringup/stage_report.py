@@ -11,9 +11,13 @@ SKIP_SHARE of the samples left out: discovery and shutdown):
   the recorder's too, has the message): then that publish and the hop overlap;
 - handling: a node's input callback starting to its answer's publish starting (the code
   between, with its computation);
+- sensors to command: the plant's first publish of sample k starting to its input callback
+  for the command of k (free-running: the sensor-to-command latency as the plant counts it);
 - sample period: the plant's command input of sample k to that of k+1 (lockstep).
 
 The plant marks one input, its command, so the command topic is read from its marks.
+Free-running, `late_samples` picks the samples whose command missed the next tick, and
+`stages(..., only=late)` says in which stages those samples lost their time.
 """
 from __future__ import annotations
 
@@ -60,19 +64,55 @@ def _stage(label: str, a: dict, b: dict, keys, shift: int = 0) -> Stage | None:
     return Stage(label, float(np.percentile(us, 50)), float(np.percentile(us, 99)), len(values))
 
 
-def stages(traces: dict[str, dict[tuple[str, str, int], float]], plant: str = "plant_sim") -> list[Stage]:
-    by = {node: {} for node in traces}     # node -> (kind, what) -> {sample: time}
+def _by_kind(traces: dict[str, dict[tuple[str, str, int], float]]) -> dict[str, dict[tuple[str, str], dict[int, float]]]:
+    """node -> (kind, what) -> {sample: time}"""
+    by = {node: {} for node in traces}
     for node, marks in traces.items():
         for (kind, what, k), t in marks.items():
             by[node].setdefault((kind, what), {})[k] = t
-    plant_inputs_of = [what for kind, what in by.get(plant, {}) if kind == "in"]
-    if len(plant_inputs_of) != 1:
+    return by
+
+
+def _command_topic(by: dict, plant: str) -> str | None:
+    """The plant's one input topic (its command), or None if its marks do not have exactly one."""
+    inputs = [what for kind, what in by.get(plant, {}) if kind == "in"]
+    return inputs[0] if len(inputs) == 1 else None
+
+
+def _sample_starts(by: dict, plant: str) -> dict[int, float]:
+    """Per sample, when the plant started publishing it (its first publish_start)."""
+    starts: dict[int, float] = {}
+    for (kind, _), series in by.get(plant, {}).items():
+        if kind == "publish_start":
+            for k, t in series.items():
+                starts[k] = min(t, starts.get(k, t))
+    return starts
+
+
+def late_samples(traces: dict[str, dict[tuple[str, str, int], float]], plant: str = "plant_sim") -> set[int]:
+    """Free-running: the samples k whose command reached the plant's input callback only after
+    the tick that makes sample k+1 (its `tick` mark), which therefore applied an older command;
+    a command that never came is not in the trace, so not here either."""
+    by = _by_kind(traces)
+    topic = _command_topic(by, plant)
+    ticks = by.get(plant, {}).get(("tick", "tick"), {})
+    if topic is None:
+        return set()
+    return {k for k, t in by[plant]["in", topic].items() if k + 1 in ticks and t > ticks[k + 1]}
+
+
+def stages(traces: dict[str, dict[tuple[str, str, int], float]], plant: str = "plant_sim",
+           only: set[int] | None = None) -> list[Stage]:
+    """The rows of the module docstring over the samples of the run's middle (with `only`: those of
+    them in it)."""
+    by = _by_kind(traces)
+    command_topic = _command_topic(by, plant)
+    if command_topic is None:
         return []
-    command_topic = plant_inputs_of[0]
     plant_inputs = by[plant]["in", command_topic]
     first, last = min(plant_inputs), max(plant_inputs)
     skip = int((last - first) * SKIP_SHARE)
-    keys = range(first + skip, last - skip + 1)
+    keys = [k for k in range(first + skip, last - skip + 1) if only is None or k in only]
     rows: list[Stage | None] = []
     for node, series in by.items():
         for kind, what in sorted(series):
@@ -95,6 +135,8 @@ def stages(traces: dict[str, dict[tuple[str, str, int], float]], plant: str = "p
             if kind == "in" and what != command_topic:
                 rows.append(_stage(f"handling {node}: {what} in -> {answers[0]} publish", series[kind, what],
                                    series["publish_start", answers[0]], keys))
+    rows.append(_stage(f"sensors to command ({plant}: sample k out -> {command_topic} of k in)",
+                       _sample_starts(by, plant), plant_inputs, keys))
     rows.append(_stage(f"sample period ({plant}: {command_topic} in, k -> k+1)", plant_inputs, plant_inputs, keys, shift=1))
     return [r for r in rows if r is not None]
 

@@ -50,29 +50,36 @@ class DurationWindow:
 
 
 class LoopTiming:
+    """Statistics of a free-running loop. Each tick applies the newest command and makes the next
+    sample: on time when that command answers the sample made by the tick before. A command
+    that comes after the tick following its sample is late (the tick applied an older one), one
+    that never comes is missing, so ticks = on_time + late + missing; while the loop runs,
+    missing also holds the commands still under way (one or two)."""
+
     def __init__(self, nominal_period: float, window: int = WINDOW):
         self.nominal = nominal_period
         self.periods = DurationWindow(window)
         self.latencies = DurationWindow(window)
-        self.ticks = self.on_time = self.late = self.missing = 0
+        self.ticks = self.on_time = self.late = 0
+        self.last_ticked = -1      # the newest sample whose following tick has come
 
-    @staticmethod
-    def outcome(latest_command_step: int | None, previous_sample: int) -> str:
-        """A command answering the previous sample is on time, an older one late, none missing."""
-        if latest_command_step is None:
-            return "missing"
-        return "on_time" if latest_command_step == previous_sample else "late"
+    @property
+    def missing(self) -> int:
+        return self.ticks - self.on_time - self.late
 
-    def tick(self, period: float, outcome: str) -> None:
-        """One loop iteration: its measured period and whether the command it applied answered
-        the previous sample ('on_time'), an older one ('late') or none at all ('missing')."""
+    def tick(self, period: float, latest_command_step: int | None, previous_sample: int) -> None:
+        """One loop iteration after sample `previous_sample`: its measured period, and the step
+        of the newest command it applies (None: none yet)."""
         self.periods.add(period)
         self.ticks += 1
-        setattr(self, outcome, getattr(self, outcome) + 1)
+        self.last_ticked = previous_sample
+        self.on_time += latest_command_step == previous_sample
 
-    def latency(self, seconds: float) -> None:
-        """Sensor publication of a sample to the arrival of the command that answers it."""
-        self.latencies.add(seconds)
+    def answered(self, sample: int, latency: float) -> None:
+        """The first command answering `sample` came, `latency` seconds after the sample was
+        published: late if the tick after that sample has come already."""
+        self.latencies.add(latency)
+        self.late += sample <= self.last_ticked
 
     def summary(self) -> dict[str, float]:
         out = {"ticks": self.ticks, "on_time": self.on_time, "late": self.late, "missing": self.missing,

@@ -9,10 +9,16 @@ watchdog re-publishes sample k when its command does not come within `stall_time
 
 free_running: a tick every 1/rate_hz seconds of wall time applies the latest command, integrates
 one sample and publishes the next. The plant still advances Ts of model time per tick, so the
-model runs at Ts * rate_hz of real time while the loop timing is real. Commands that answer the
-previous sample are on time; an older one is late (and applied); none at all is missing (the
-safe bias command is applied). Period, period error, sensor-to-command latency and the counts go
-to /diagnostics.
+model runs at Ts * rate_hz of real time while the loop timing is real. The ticks start once the
+loop has closed: sample 0 is published and answered as in lockstep (with the watchdog), so that
+a subscriber whose side of the DDS match completes after the first messages went out (the
+middleware then repairs them only at the writer's next heartbeat, 100 ms here; seen here as up to
+140 ticks without a command) costs the start, not the loop's counts. A tick that finds the
+command answering the sample before it is on time; a command that comes after that tick is
+late (the tick applied an older one), one that never comes missing (amb_core.timing.LoopTiming).
+Period, period error, sensor-to-command latency and the counts go to /diagnostics.
+
+Both modes report samples_per_s from the loop closing (sample 0 answered) to the last command.
 
 With `wait_for_recorder` the plant starts only once the recorder has discovered every
 per-sample topic (/amb/recorder/progress >= -1). In lockstep with `max_recorder_lag` > 0 it holds
@@ -91,7 +97,7 @@ class PlantSimNode(GraphNode):
         self.publish_times: dict[int, float] = {}
         self.timing = LoopTiming(1.0 / self.rate_hz)
         self.ticker: threading.Thread | None = None
-        self.run_start: float | None = None     # wall time of sample 0
+        self.run_start: float | None = None     # wall time the command of sample 0 came (the loop closed)
         self.samples_per_s = float("nan")
         self.create_timer(0.02, self.watchdog)
 
@@ -111,17 +117,13 @@ class PlantSimNode(GraphNode):
                 and (not self.wait_for_recorder or self.recorder_progress >= -1))
 
     def publish_sample(self, k: int) -> None:
-        """Publish the messages of sample k as they are built (the estimator's or controller's inputs first);
-        lockstep keeps them, so that a re-publication sends the same values."""
-        if k == 0:
-            self.run_start = time.monotonic()
+        """Publish the messages of sample k as they are built (the estimator's or controller's inputs first),
+        and keep them, so that a re-publication (the watchdog) sends the same values."""
         self.step = k
-        keep = self.mode == "lockstep"
         self.outbox = []
         for topic, msg in self.plant.messages(k, self.publish_clock):
             self.publish(self.pubs[topic], topic, msg, k)
-            if keep:
-                self.outbox.append((self.pubs[topic], msg))
+            self.outbox.append((self.pubs[topic], msg))
         self.last_publish = time.monotonic()
 
     def send_outbox(self) -> None:
@@ -141,6 +143,8 @@ class PlantSimNode(GraphNode):
             # keeps the last good command
             self.reject("commands", str(exc))
             return
+        if self.run_start is None and msg.step == 0:
+            self.run_start = time.monotonic()
         if self.mode == "free_running":
             self.on_free_running_command(msg.step, u)
             return
@@ -173,11 +177,12 @@ class PlantSimNode(GraphNode):
         self.report_progress()
 
     def complete(self) -> None:
-        """The command of the last sample is in: report the run's rate and end."""
+        """The command of the last sample is in (free-running: its tick has come): report the
+        rate of the samples after the loop closed and end."""
         wall = time.monotonic() - self.run_start
         self.samples_per_s = self.last_step / wall if wall > 0 else float("nan")
-        self.get_logger().info(f"run complete: {self.last_step + 1} samples in {wall:.2f} s "
-                               f"({self.samples_per_s:.0f} samples/s)")
+        self.get_logger().info(f"run complete: {self.last_step + 1} samples, {self.last_step} of them in {wall:.2f} s "
+                               f"after sample 0 was answered ({self.samples_per_s:.0f} samples/s)")
         self.finish(0)
 
     def on_free_running_command(self, step: int, u: list[float]) -> None:
@@ -185,9 +190,12 @@ class PlantSimNode(GraphNode):
         with self.lock:
             sent = self.publish_times.pop(step, None)
             if sent is not None:
-                self.timing.latency(now - sent)
+                self.timing.answered(step, now - sent)
             if self.latest is None or step > self.latest[0]:
                 self.latest = (step, u)
+        if self.ticker is None:     # sample 0 is answered: the loop has closed, the clock starts
+            self.ticker = threading.Thread(target=self.free_run, name="plant_ticks", daemon=True)
+            self.ticker.start()
 
     def report_progress(self) -> None:
         now = time.monotonic()
@@ -201,11 +209,7 @@ class PlantSimNode(GraphNode):
         if not self.started:
             if self.graph_ready():
                 self.started = True
-                if self.mode == "free_running":
-                    self.ticker = threading.Thread(target=self.free_run, name="plant_ticks", daemon=True)
-                    self.ticker.start()
-                else:
-                    self.publish_sample(0)
+                self.publish_sample(0)     # free-running: the ticks start once it is answered
             return
         if self.held is not None:
             # a recorder that stopped counting (it lost a sample, or died) must not stall the run:
@@ -216,7 +220,7 @@ class PlantSimNode(GraphNode):
                                           f"{self.held - self.recorder_progress} behind: going on")
                 self.release_held()
             return
-        if self.mode == "free_running" or time.monotonic() - self.last_publish < self.stall_timeout:
+        if self.ticker is not None or time.monotonic() - self.last_publish < self.stall_timeout:
             return
         self.retries += 1
         self.counts["stall re-publications"] += 1
@@ -237,20 +241,21 @@ class PlantSimNode(GraphNode):
         if self.realtime:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(min(99, self.realtime_priority + 1)))
         period = 1.0 / self.rate_hz
-        self.publish_times[0] = time.monotonic()
-        self.publish_sample(0)
-        last_tick = time.monotonic()
+        last_tick = time.monotonic()        # the command of sample 0 has just come
         deadline = last_tick + period
         while self.exit_code is None:
             wait_until(deadline, self.tick_spin)
             tick_start = time.perf_counter()
+            self.trace.mark("tick", "tick", self.step + 1)
             now = time.monotonic()
             deadline += period
             with self.lock:
                 latest = self.latest
-                self.timing.tick(now - last_tick, LoopTiming.outcome(None if latest is None else latest[0], self.step))
+                self.timing.tick(now - last_tick, None if latest is None else latest[0], self.step)
             last_tick = now
+            self.trace.mark("work_start", "step", self.step)
             self.plant.step(latest[1] if latest is not None else self.safe_command)
+            self.trace.mark("work_end", "step", self.step)
             if self.step >= self.last_step:
                 self.complete()
                 return

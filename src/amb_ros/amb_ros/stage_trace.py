@@ -2,8 +2,8 @@
 
 With the parameter `trace_file` set, a node marks what it does with each sample: an input in
 (`in`), a publish started and returned (`publish_start`, `publish_end`), a piece of work started
-and ended (`work_start`, `work_end`), each with the topic or the work's name, the sample and
-time.perf_counter(). On Linux that clock is CLOCK_MONOTONIC, one clock for every process of the
+and ended (`work_start`, `work_end`), a free-running plant's tick (`tick`, with the sample it
+makes), each with the topic or the work's name, the sample and time.perf_counter(). On Linux that clock is CLOCK_MONOTONIC, one clock for every process of the
 machine, so the marks of the plant, estimator and controller line up into one timeline
 (amb_bringup.stage_report turns them into hop latencies and stage durations). The last
 MAX_MARKS marks are kept in memory and written as JSON when the node ends. Off (the default),
