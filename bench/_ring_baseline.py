@@ -37,7 +37,6 @@ from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
-from amb_bringup.recorder import DEFAULT_NICENESS
 from amb_bringup.stage_report import TRACE_SUFFIX
 from amb_core.beam.linear import CURRENT_STATE_NAMES
 from amb_core.beam.plant import TRUE_STATE_NAMES
@@ -45,7 +44,7 @@ from amb_core.timing import LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
 from amb_ros.messages import fill, stamp
 from amb_ros.qos import GRAPH_QOS
-from amb_ros.scheduling import freeze_heap, lower_process_priority, make_process_realtime
+from amb_ros.scheduling import freeze_heap, lower_process_priority, make_process_realtime, recorder_niceness
 from amb_ros.stage_trace import stage_trace
 from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
 
@@ -206,7 +205,8 @@ def main() -> int:
     executor.add_node(node)
     freeze_heap()     # as every node does before its loop (amb_ros.node_main)
     if role == "sink":
-        lower_process_priority(DEFAULT_NICENESS)
+        if recorder_niceness(bool(rate_hz)):      # as `amb-hil run` sets the recorder's
+            lower_process_priority(recorder_niceness(bool(rate_hz)))
     elif priority:
         refused = make_process_realtime(priority)
         if refused:

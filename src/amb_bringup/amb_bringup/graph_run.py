@@ -24,7 +24,7 @@ from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_ros.profiles import profile_class
-from amb_ros.scheduling import realtime_priority_problem, tick_spin_problem
+from amb_ros.scheduling import realtime_priority_problem, recorder_niceness, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
 
 from .bag_runs import bag_to_run
@@ -89,7 +89,7 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
         "/**": {"ros__parameters": {"scenario": str(scenario_file.resolve()), "topic_namespace": DEFAULT_NAMESPACE}},
         "/plant_sim": {"ros__parameters": plant},
         "/controller": {"ros__parameters": {"estimate_timeout": 0.0, **controller}},
-        "/recorder": {"ros__parameters": {"out": str(bag.resolve())}},
+        "/recorder": {"ros__parameters": {"out": str(bag.resolve()), "niceness": recorder_niceness(rate_hz is not None)}},
     }
     if estimator:   # a bearing scenario's graph has no estimator node
         doc["/estimator"] = {"ros__parameters": estimator_params}

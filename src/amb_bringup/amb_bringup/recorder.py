@@ -12,8 +12,8 @@ next sample while the recorder lags more than `max_recorder_lag` samples. Until 
 discovered a publisher on every per-sample topic it reports -2, and a plant with
 `wait_for_recorder` does not start.
 
-The recorder runs at a lower CPU priority (`niceness`, default 10): it is not on the control
-path, and on a machine with fewer cores than busy graph processes every time slice it takes
+The recorder runs at a lower CPU priority (`niceness`, default 10; `amb-hil run` free-running
+sets 0, see amb_ros.scheduling.recorder_niceness): it is not on the control path, and on a machine with fewer cores than busy graph processes every time slice it takes
 from the plant, estimator or controller delays the ring. It still gets every core cycle they
 leave idle, and the back-pressure (lockstep) or the topics' deep history (free-running) covers
 the moments it lags. Leading a session of its own (as `amb-hil run` starts it), it lowers its
@@ -34,7 +34,7 @@ from std_msgs.msg import Int64
 from amb_ros.node_main import main_for
 from amb_ros.profiles import BeamProfile, profile_class
 from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS
-from amb_ros.scheduling import lower_process_priority
+from amb_ros.scheduling import lower_process_priority, recorder_niceness
 from amb_ros.topics import COMMAND_TOPICS, DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
 
 from .bag import BagWriter, type_hash_string
@@ -42,7 +42,6 @@ from .run_config import run_custom_data, run_attachments
 
 DRAIN_IDLE_S = 0.3
 PROGRESS_PERIOD_S = 0.01
-DEFAULT_NICENESS = 10
 
 
 def message_class(type_name: str):
@@ -56,7 +55,7 @@ class RecorderNode(Node):
         out = Path(self.declare_parameter("out", "runs/run.mcap").value)
         namespace = self.declare_parameter("topic_namespace", DEFAULT_NAMESPACE).value
         scenario = self.declare_parameter("scenario", "").value
-        self.niceness = int(self.declare_parameter("niceness", DEFAULT_NICENESS).value)
+        self.niceness = int(self.declare_parameter("niceness", recorder_niceness(free_running=False)).value)
         self.writer = BagWriter(out, custom_data=run_custom_data(scenario))
         for name, data in run_attachments(scenario):
             self.writer.attach(name, data)

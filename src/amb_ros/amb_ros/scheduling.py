@@ -14,6 +14,18 @@ import os
 
 PR_SET_TIMERSLACK = 29   # prctl(2)
 
+RECORDER_NICENESS = 10
+
+
+def recorder_niceness(free_running: bool) -> int:
+    """The recorder's `niceness` in a graph run. Lockstep: RECORDER_NICENESS, since the plant holds
+    the ring while the recorder lags (max_recorder_lag), so it loses nothing by yielding. Free-running
+    nothing waits for it, and a recorder that yields falls behind for good on a loaded machine:
+    the five-axis rig at 1 kHz (`./amb-hil run config/scenarios/rotor_5axis.yaml --free-running
+    1000`, 80,000 samples, ordinary scheduling) lost 263 plant samples with the recorder at nice
+    10, its autogroup too, and none at 0. Under SCHED_FIFO the loop's threads run first anyway."""
+    return 0 if free_running else RECORDER_NICENESS
+
 
 def realtime_priority_problem(priority: int) -> str:
     """Why `priority` is not a valid realtime_priority ('' if it is)."""
