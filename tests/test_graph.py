@@ -237,6 +237,7 @@ def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
     plant = traces["plant_sim"]
     tick_marks = {k: t for (kind, _, k), t in plant.items() if kind == "tick"}
     assert sorted(tick_marks) == list(range(1, steps + 2))
+    assert tick_marks[1] > plant["in", "voltage_command", 0]      # the clock starts once the loop has closed
     assert all(t > plant["publish_end", "angle", k - 1] for k, t in tick_marks.items())
     assert len(late_samples(traces)) <= int(last["late"]) + int(last["missing"])
 

@@ -67,9 +67,9 @@ class LoopTiming:
     def missing(self) -> int:
         return self.ticks - self.on_time - self.late
 
-    def tick(self, period: float, latest_command_step: int | None, previous_sample: int) -> None:
+    def tick(self, period: float, latest_command_step: int, previous_sample: int) -> None:
         """One loop iteration after sample `previous_sample`: its measured period, and the step
-        of the newest command it applies (None: none yet)."""
+        of the newest command it applies."""
         self.periods.add(period)
         self.ticks += 1
         self.last_ticked = previous_sample

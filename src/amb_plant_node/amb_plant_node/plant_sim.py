@@ -250,11 +250,11 @@ class PlantSimNode(GraphNode):
             now = time.monotonic()
             deadline += period
             with self.lock:
-                latest = self.latest
-                self.timing.tick(now - last_tick, None if latest is None else latest[0], self.step)
+                latest_step, u = self.latest     # set before this thread started
+                self.timing.tick(now - last_tick, latest_step, self.step)
             last_tick = now
             self.trace.mark("work_start", "step", self.step)
-            self.plant.step(latest[1] if latest is not None else self.safe_command)
+            self.plant.step(u)
             self.trace.mark("work_end", "step", self.step)
             if self.step >= self.last_step:
                 self.complete()
