@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 
+from amb_ros.scheduling import ASYNC_SEND_THREAD_PREFIX
 from helpers import CONFIG, amb_hil
 
 # starts a real rclpy node (so the DDS threads exist), changes the scheduling, and reports
@@ -21,7 +22,8 @@ refused = make_process_realtime(value) if action == "realtime" else lower_proces
 threads = []
 for tid in os.listdir("/proc/self/task"):
     fields = open(f"/proc/self/task/{tid}/stat").read().rsplit(")", 1)[1].split()
-    threads.append((int(fields[38]), int(fields[16])))
+    name = open(f"/proc/self/task/{tid}/comm").read().strip()
+    threads.append((int(fields[38]), int(fields[16]), name))
 group = open("/proc/self/autogroup").read().split() if os.path.exists("/proc/self/autogroup") else []
 print(json.dumps({"refused": refused or "", "threads": threads, "autogroup_nice": int(group[-1]) if group else None}))
 node.destroy_node()
@@ -40,7 +42,7 @@ def test_lower_priority_reaches_every_thread_of_the_process():
     result = probe("nice", 7)
     assert len(result["threads"]) > 3                       # main thread plus the middleware's
     base = os.getpriority(os.PRIO_PROCESS, 0)
-    assert all(nice == min(19, base + 7) for _, nice in result["threads"]), result
+    assert all(nice == min(19, base + 7) for _, nice, _ in result["threads"]), result
 
 
 def own_autogroup_nice() -> int | None:
@@ -64,13 +66,20 @@ def test_lower_priority_lowers_the_autogroup_of_a_session_leader_only():
         assert member["autogroup_nice"] == group_nice == own_autogroup_nice(), member   # the shared group is left alone
 
 
-def test_realtime_priority_reaches_every_thread_or_is_refused_with_a_reason():
+def test_realtime_priority_reaches_every_thread_but_the_async_sender_or_is_refused_with_a_reason():
     result = probe("realtime", 7)
-    policies = {policy for policy, _ in result["threads"]}
+    policies = {policy for policy, _, _ in result["threads"]}
     if result["refused"]:                                    # no CAP_SYS_NICE / rtprio limit here
         assert "SCHED_FIFO 7 refused" in result["refused"] and os.SCHED_FIFO not in policies
-    else:
-        assert policies == {os.SCHED_FIFO}, result
+        return
+    # Fast DDS's asynchronous send thread stays ordinary (a spinning one shut everything else
+    # out once); the receive and event threads, the main thread and the others become SCHED_FIFO
+    by_kind = {name.startswith(ASYNC_SEND_THREAD_PREFIX): set() for _, _, name in result["threads"]}
+    for policy, _, name in result["threads"]:
+        by_kind[name.startswith(ASYNC_SEND_THREAD_PREFIX)].add(policy)
+    assert by_kind[True] == {os.SCHED_OTHER}, result
+    assert by_kind[False] == {os.SCHED_FIFO}, result
+    assert any(name.startswith("dds.shm") or name.startswith("dds.udp") for _, _, name in result["threads"])
 
 
 def test_bad_scheduling_options_give_one_line_and_exit_2():

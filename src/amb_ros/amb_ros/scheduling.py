@@ -41,8 +41,22 @@ def tick_spin_problem(tick_spin: float, rate_hz: float) -> str:
     return f"must be at least 0 and shorter than the period 1/rate_hz, got {tick_spin}"
 
 
+# Fast DDS names its threads; this one stays at ordinary scheduling under make_process_realtime
+# (see there). The receive threads (dds.shm.*, dds.udp.*) and the event thread (dds.ev.*) follow
+# the process.
+ASYNC_SEND_THREAD_PREFIX = "dds.asyn"
+
+
 def _threads() -> list[int]:
     return [int(t) for t in os.listdir("/proc/self/task")]
+
+
+def _thread_name(tid: int) -> str:
+    try:
+        with open(f"/proc/self/task/{tid}/comm") as f:
+            return f.read().strip()
+    except OSError:      # ended meanwhile
+        return ""
 
 
 def lower_process_priority(niceness: int) -> None:
@@ -94,7 +108,14 @@ def freeze_heap() -> None:
 
 def make_process_realtime(priority: int) -> str:
     """Run every thread of this process under SCHED_FIFO at `priority` (1-99), the calling
-    thread with a timer slack of 1 ns (its sleeps end on time instead of up to 50 us late).
+    thread with a timer slack of 1 ns (its sleeps end on time instead of up to 50 us late),
+    except Fast DDS's asynchronous send thread (ASYNC_SEND_THREAD_PREFIX), which the graph's
+    synchronous publishers do not use for their samples. In a free-running SCHED_FIFO run that
+    thread of the estimator and of the controller spun at 100% of a core each for 18 minutes,
+    until killed, while the plant waited: with both cores taken by real-time threads, the
+    recorder and the supervising `amb-hil` process (ordinary scheduling) got next to no CPU,
+    so nothing could end the spin. At ordinary scheduling such a thread competes with them
+    instead of shutting them out.
     A real-time thread runs as soon as it is woken, ahead of every ordinary thread, which is
     what a control loop sharing its cores with a recorder or a desktop needs; the kernel's RT
     throttling still leaves ordinary threads 5% of each second. Threads started later inherit
@@ -104,6 +125,8 @@ def make_process_realtime(priority: int) -> str:
     try:
         ctypes.CDLL(None).prctl(PR_SET_TIMERSLACK, 1, 0, 0, 0)
         for tid in _threads():
+            if _thread_name(tid).startswith(ASYNC_SEND_THREAD_PREFIX):
+                continue
             try:
                 os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
             except ProcessLookupError:   # a thread that ended meanwhile
