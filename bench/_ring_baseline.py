@@ -12,10 +12,10 @@ command of sample 0 (the loop closed) to the last, as plant_sim counts; the plan
 controller roles print "turnaround_p50_us <value>", measured as the real nodes measure theirs
 (amb_ros.graph_node: input callback to the return of the answering publish).
 With RATE_HZ > 0 the ring is free-running, as `amb-hil run --rate-hz` runs the graph: once
-sample 0 is answered the plant ticks in a thread of its own (one priority above the others under SCHED_FIFO) with the real
-plant's wait (amb_core.timing.wait_until, polling the last TICK_SPIN s) and counts (LoopTiming),
-and prints "free <key> <value> ..." with LoopTiming's summary; the estimator answers a sample as
-soon as its sensors are in.
+sample 0 is answered the plant ticks in a thread of its own (one priority above the others
+under SCHED_FIFO) with the real plant's wait (amb_core.timing.wait_until, polling the last
+TICK_SPIN s) and counts (LoopTiming), and prints "free <key> <value> ..." with LoopTiming's
+summary; the estimator answers a sample as soon as its sensors are in.
 With TRACE_DIR the ring roles write stage marks there as the real nodes do (amb_ros.stage_trace,
 under the real nodes' names, so amb_bringup.stage_report lines them up the same way). Like the real plant it
 publishes sample k again when its command has not come within STALL_S (a ring under SCHED_FIFO
@@ -205,8 +205,9 @@ def main() -> int:
     executor.add_node(node)
     freeze_heap()     # as every node does before its loop (amb_ros.node_main)
     if role == "sink":
-        if recorder_niceness(bool(rate_hz)):      # as `amb-hil run` sets the recorder's
-            lower_process_priority(recorder_niceness(bool(rate_hz)))
+        niceness = recorder_niceness(bool(rate_hz))     # as `amb-hil run` sets the recorder's
+        if niceness:
+            lower_process_priority(niceness)
     elif priority:
         refused = make_process_realtime(priority)
         if refused:
