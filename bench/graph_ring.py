@@ -1,9 +1,10 @@
 """Lockstep throughput of the real node graph against a bare ring, and free-running timing.
 
 Every process of the bench, bare or real, runs in a session (and so an autogroup) of its own,
-as `amb-hil run` starts the nodes. In one run, for ordinary scheduling and for SCHED_FIFO (`--realtime-priority`, the ring's
-processes at RT_PRIORITY, baseline and real alike), baseline and real alternating REPEATS times
-(medians reported; single runs on this machine vary by 20-30%):
+as `amb-hil run` starts the nodes. In one run, for ordinary scheduling and for SCHED_FIFO
+(`--realtime-priority`, the ring's processes at RT_PRIORITY, baseline and real alike), baseline
+and real alternating REPEATS times (medians reported; single runs on this machine vary by
+20-30%):
 1. baseline: bench/_ring_baseline.py, four minimal rclpy processes (plant, estimator,
    controller roles and a raw subscriber on every topic, at the recorder's niceness) passing
    the same topics with the same message sizes and QoS around the lockstep ring;

@@ -13,8 +13,9 @@ discovered a publisher on every per-sample topic it reports -2, and a plant with
 `wait_for_recorder` does not start.
 
 The recorder runs at a lower CPU priority (`niceness`, default 10; `amb-hil run` free-running
-sets 0, see amb_ros.scheduling.recorder_niceness): it is not on the control path, and on a machine with fewer cores than busy graph processes every time slice it takes
-from the plant, estimator or controller delays the ring. It still gets every core cycle they
+sets 0, see amb_ros.scheduling.recorder_niceness): it is not on the control path, and on a
+machine with fewer cores than busy graph processes every time slice it takes from the plant,
+estimator or controller delays the ring. It still gets every core cycle they
 leave idle, and the back-pressure (lockstep) or the topics' deep history (free-running) covers
 the moments it lags. Leading a session of its own (as `amb-hil run` starts it), it lowers its
 autogroup as well (amb_ros.scheduling.lower_own_autogroup).
