@@ -24,8 +24,8 @@ for tid in os.listdir("/proc/self/task"):
     fields = open(f"/proc/self/task/{tid}/stat").read().rsplit(")", 1)[1].split()
     name = open(f"/proc/self/task/{tid}/comm").read().strip()
     threads.append((int(fields[38]), int(fields[16]), name))
-group = open("/proc/self/autogroup").read().split() if os.path.exists("/proc/self/autogroup") else []
-print(json.dumps({"refused": refused or "", "threads": threads, "autogroup_nice": int(group[-1]) if group else None}))
+group = open("/proc/self/autogroup").read() if os.path.exists("/proc/self/autogroup") else ""
+print(json.dumps({"refused": refused or "", "threads": threads, "autogroup": group}))
 node.destroy_node()
 rclpy.shutdown()
 """
@@ -45,11 +45,12 @@ def test_lower_priority_reaches_every_thread_of_the_process():
     assert all(nice == min(19, base + 7) for _, nice, _ in result["threads"]), result
 
 
-def own_autogroup_nice() -> int | None:
-    """The nice value of this test process's autogroup (None: a kernel without autogroups)."""
-    if not os.path.exists("/proc/self/autogroup"):
-        return None
-    return int(open("/proc/self/autogroup").read().split()[-1])
+def autogroup_nice(text: str) -> int | None:
+    """The nice value in the text of /proc/<pid>/autogroup ("/autogroup-<id> nice <n>"); None
+    for an empty text, which the kernel prints for a process in no autogroup of a session: one
+    whose ancestors never started a session since the boot or the container's init, as a CI
+    runner's processes may be."""
+    return int(text.split()[-1]) if text.strip() else None
 
 
 def test_lower_priority_lowers_the_autogroup_of_a_session_leader_only():
@@ -58,12 +59,13 @@ def test_lower_priority_lowers_the_autogroup_of_a_session_leader_only():
     # alone would not rank it below the other nodes
     leader = probe("nice", 7, own_session=True)
     member = probe("nice", 7)
-    group_nice = own_autogroup_nice()
-    if group_nice is None:     # no autogroups: nothing to lower, and nothing reported
-        assert leader["autogroup_nice"] is None and member["autogroup_nice"] is None
-    else:
-        assert leader["autogroup_nice"] == 7, leader
-        assert member["autogroup_nice"] == group_nice == own_autogroup_nice(), member   # the shared group is left alone
+    if not os.path.exists("/proc/self/autogroup"):     # a kernel without autogroups
+        assert leader["autogroup"] == member["autogroup"] == ""
+        return
+    own_group = open("/proc/self/autogroup").read()
+    assert autogroup_nice(leader["autogroup"]) == 7, leader     # a new session has a new autogroup
+    # the group shared with the test process is left alone (or there is none to change)
+    assert member["autogroup"] == own_group == open("/proc/self/autogroup").read(), (member, own_group)
 
 
 def test_realtime_priority_reaches_every_thread_but_the_async_sender_or_is_refused_with_a_reason():
