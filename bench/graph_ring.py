@@ -43,6 +43,7 @@ import yaml
 
 from amb_bringup.bag_runs import last_diagnostics, read_by_step
 from amb_bringup.graph_run import CONTROLLER, ESTIMATOR, PLANT, graph_environment, run_graph, write_params
+from amb_bringup.loop_report import LOOP_KEYS, number
 from amb_bringup.stage_report import late_samples, load_traces, stages
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -209,14 +210,6 @@ def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin
     return failure, diagnostics, bare, table
 
 
-def number(value) -> str:
-    """A figure of a diagnostics dict (strings) for the table; '-' where there is none."""
-    try:
-        return f"{float(value):.4g}"
-    except (TypeError, ValueError):
-        return "-"
-
-
 def runs(values) -> str:
     return ", ".join(f"{v:.0f}" for v in values)
 
@@ -265,8 +258,7 @@ def print_free_running(label: str, failure: str, free: dict, bare: dict, table: 
     print(f"free-running at 1 kHz, {label} (nodes report: {free.get('scheduling', '?')}), {steps} samples: "
           f"{failure or 'ok'}; the bare ring at the same settings just before:")
     print(f"  {'':34s} {'real':>12s} {'bare':>12s}")
-    for key in ("on_time_share", "late", "missing", "period_error_p50_us", "period_error_p99_us",
-                "period_error_max_us", "latency_p50_us", "latency_p99_us"):
+    for key in LOOP_KEYS:
         print(f"  {key:34s} {number(free.get(key)):>12s} {number(bare.get(key)):>12s}")
     print("  stages of one more run each, bare and real, with the stage trace, p50 [us] over the samples of the "
           "run's middle and over those of them whose command missed the next tick (late; how many):")

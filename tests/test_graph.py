@@ -128,7 +128,7 @@ def test_stage_trace_lines_up_the_nodes_of_every_sample(voltage_run):
                 "hop      voltage_command: controller -> estimator"]
     for label in expected:
         assert label in rows, label
-        assert rows[label].samples >= middle - 1 and rows[label].p50_us > 0.0, label
+        assert rows[label].samples >= middle - 1 and rows[label].p50_us > 0.0, (label, rows[label], middle)
     period = rows["sample period (plant_sim: voltage_command in, k -> k+1)"]
     assert period.samples == middle
     # causality: every period contains the plant's step and the hop that brings its command
@@ -213,12 +213,14 @@ def test_offline_sim_writes_the_same_bag_as_the_graph(voltage_run, tmp_path):
 
 
 def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
-    """Free-running with the real-time options (SCHED_FIFO where permitted, a polled tick)."""
+    """Free-running with the real-time options (SCHED_FIFO where permitted, a polled tick), as a
+    user starts it."""
+    from helpers import amb_hil
     scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.004, step_time=0.002)
     bag = tmp_path / "free.mcap"
-    failure, code = run_graph(scenario_file, "steady_state", bag, timeout_s=120, rate_hz=500.0,
-                              realtime_priority=10, tick_spin=0.0005, trace_dir=tmp_path / "trace")
-    assert failure == "" and code == 0
+    proc = amb_hil("run", scenario_file, "--estimator", "steady_state", "--out", bag, "--free-running", "500",
+                   "--realtime-priority", "10", "--tick-spin", "0.0005", "--trace", tmp_path / "trace", timeout=180)
+    assert proc.returncode == 0, proc.stderr
     steps = load_beam_scenario(scenario_file).steps
     data = read_by_step(bag, {"truth": "/amb/sim/true_state", "angle": "/amb/angle"})
     assert sorted(data["truth"]) == list(range(steps + 1)) == sorted(data["angle"])
@@ -231,6 +233,9 @@ def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
     assert int(last["on_time"]) + int(last["late"]) + int(last["missing"]) == ticks
     for key in ("period_p50_us", "period_p99_us", "period_error_p99_us", "latency_p99_us", "on_time_share"):
         assert key in last
+    # the command prints the loop timing the plant reported last
+    assert f"loop timing at 500 Hz ({last['scheduling']})" in proc.stdout
+    assert f"ticks {ticks}: on time {last['on_time']} " in proc.stdout
     # the trace: one tick mark per tick, each after the publish of the sample before it; the
     # commands it finds after their next tick are ticks the plant counted late (or missing)
     traces = load_traces(tmp_path / "trace")

@@ -162,3 +162,46 @@ def test_plant_watchdog_republishes_a_stalled_sample_then_gives_up(ros_node):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_free_running_plant_applies_the_safe_command_once_the_newest_command_is_too_old(ros_node, tmp_path):
+    """A controller that stops answering (stalled, or fallen behind) must not steer the plant with
+    its last command for ever: max_command_age samples after the last answered one, the ticks
+    apply the safe command (the bias voltages), as the reported coil voltages show."""
+    from amb_bringup.graph_run import PLANT
+    from helpers import short_scenario
+    scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.0008, step_time=0.0004, measurement_noise=False)
+    sc = load_beam_scenario(scenario_file)
+    last, answered, age = sc.steps, 14, 3          # 40 samples of 20 us; commands for samples 0-14
+    safe = [float(v) for v in operating_command(sc.rig, sc.amplifier)]
+    command = [0.5 * v for v in safe]
+    ns = f"/amb_fault_{os.getpid()}_s"
+    proc = subprocess.Popen([str(PLANT.path), "--ros-args", "-p", f"scenario:={scenario_file}", "-p", f"topic_namespace:={ns}",
+                             "-p", "mode:=free_running", "-p", "rate_hz:=100.0", "-p", f"max_command_age:={age}"],
+                            env=dict(os.environ))
+    try:
+        voltages, diag = {}, {}
+        cmd = ros_node.create_publisher(amb_msg.VoltageCommand, f"{ns}/voltage_command", GRAPH_QOS)
+        ros_node.create_subscription(amb_msg.CoilVoltage, f"{ns}/voltage",
+                                     lambda msg: voltages.update({msg.step: list(msg.voltage)}), GRAPH_QOS)
+        diagnostics_of(ros_node, "plant_sim", diag)
+
+        def on_angle(msg):
+            if msg.step <= answered:
+                cmd.publish(stamped(amb_msg.VoltageCommand(voltage=command), msg.step))
+
+        ros_node.create_subscription(amb_msg.Angle, f"{ns}/angle", on_angle, GRAPH_QOS)
+        assert spin_until(ros_node, lambda: proc.poll() is not None, timeout=60)
+        assert proc.returncode == 0
+        spin_until(ros_node, lambda: int(diag.get("ticks", 0)) == last + 1, timeout=5)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert sorted(voltages) == list(range(last + 1))
+    # the voltage reported with sample k is the one applied over the tick after sample k-1, which
+    # finds command `answered` (k-1 - answered) samples old once the answers have stopped
+    first_safe = answered + age + 2
+    for k in range(1, last + 1):
+        expected = command if k < first_safe else safe
+        assert voltages[k] == pytest.approx(expected, rel=1e-6), (k, voltages[k])
+    assert int(diag["safe_command_ticks"]) == last + 1 - (first_safe - 1)   # the tick after the last sample too

@@ -56,6 +56,20 @@ def test_loop_timing_counts_and_percentiles():
     assert s["latency_p99_us"] == pytest.approx(199.0)
 
 
+def test_loop_timing_applies_the_safe_command_once_the_newest_command_is_too_old():
+    # the commands stop after that of sample 9: the tick after sample k finds command 9, which is
+    # k - 9 samples old; with a limit of 3 the ticks after samples 10-12 still apply it, those
+    # after 13-19 the safe command. A late command that comes then makes the ticks fresh again.
+    t = LoopTiming(nominal_period=1e-3, max_command_age=3)
+    applied = [t.tick(1e-3, min(k, 9), previous_sample=k) for k in range(20)]
+    assert applied == [True] * 13 + [False] * 7
+    assert t.tick(1e-3, 18, previous_sample=20) is True
+    assert t.summary()["safe_command_ticks"] == 7
+    unlimited = LoopTiming(nominal_period=1e-3)
+    assert all(unlimited.tick(1e-3, 0, previous_sample=k) for k in range(1000))
+    assert unlimited.safe_command_ticks == 0
+
+
 def test_duration_window_keeps_the_last_samples_and_counts_all():
     w = DurationWindow(window=100)
     assert np.isnan(w.summary("turnaround")["turnaround_p50_us"])

@@ -23,12 +23,14 @@ from amb_core.beam.metrics import beam_metrics
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 from amb_core.hybrid.scenario import load_bearing_scenario
+from amb_core.timing import STALE_SAMPLES
 from amb_ros.profiles import profile_class
 from amb_ros.scheduling import realtime_priority_problem, recorder_niceness, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
 
-from .bag_runs import bag_to_run
+from .bag_runs import bag_to_run, last_diagnostics
 from .cli_paths import repo_root
+from .loop_report import format_loop_timing
 from .sim_report import print_scenario, stability_warnings
 from .stage_report import format_stages, late_samples, load_traces, stages, trace_file
 
@@ -56,8 +58,6 @@ def default_estimator(scenario) -> str:
     return "ekf_saturation" if "ekf_saturation" in scenario.estimators else scenario.estimators[0]
 
 
-# a free-running controller falls back to the safe command after this many periods without an estimate
-STALE_ESTIMATE_PERIODS = 5
 # lockstep: the plant holds the ring while the recorder is this many samples behind (well inside
 # the topics' history of 1000, see amb_ros.qos)
 RECORDER_LAG = 400
@@ -84,7 +84,8 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
     if rate_hz is not None:
         plant["rate_hz"] = float(rate_hz)
         plant["tick_spin"] = float(tick_spin)
-        controller["estimate_timeout"] = STALE_ESTIMATE_PERIODS / float(rate_hz)
+        plant["max_command_age"] = STALE_SAMPLES
+        controller["estimate_timeout"] = STALE_SAMPLES / float(rate_hz)
     doc = {
         "/**": {"ros__parameters": {"scenario": str(scenario_file.resolve()), "topic_namespace": DEFAULT_NAMESPACE}},
         "/plant_sim": {"ros__parameters": plant},
@@ -243,6 +244,8 @@ def main(args) -> int:
                            realtime_priority=args.realtime_priority, tick_spin=args.tick_spin, trace_dir=trace_dir)
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
+    if args.free_running is not None and bag.exists():
+        print(format_loop_timing(last_diagnostics(bag, PLANT.node)) + "\n")
     if trace_dir is not None:
         traces = load_traces(trace_dir)
         print(f"where the samples' time went (stage trace in {trace_dir}):\n{format_stages(stages(traces))}\n")

@@ -10,6 +10,10 @@ from collections import deque
 import numpy as np
 
 WINDOW = 100_000
+# a free-running loop this many samples behind no longer controls the plant: the plant applies
+# the safe command rather than a command that old (LoopTiming), and the controller sends it
+# when no input came for as long
+STALE_SAMPLES = 5
 
 
 def percentiles_us(name: str, values) -> dict[str, float]:
@@ -54,26 +58,36 @@ class LoopTiming:
     sample: on time when that command answers the sample made by the tick before. A command
     that comes after the tick following its sample is late (the tick applied an older one), one
     that never comes is missing, so ticks = on_time + late + missing; while the loop runs,
-    missing also holds the commands still under way (one or two)."""
+    missing also holds the commands still under way (one or two).
 
-    def __init__(self, nominal_period: float, window: int = WINDOW):
+    A command that answers a sample more than `max_command_age` samples before the tick's is
+    stale: the loop has fallen that far behind (a stalled or backlogged estimator or controller)
+    and the command no longer describes the plant, so the tick applies the safe command instead
+    and counts it (safe_command_ticks). 0 = no limit."""
+
+    def __init__(self, nominal_period: float, max_command_age: int = 0, window: int = WINDOW):
         self.nominal = nominal_period
+        self.max_command_age = max_command_age
         self.periods = DurationWindow(window)
         self.latencies = DurationWindow(window)
-        self.ticks = self.on_time = self.late = 0
+        self.ticks = self.on_time = self.late = self.safe_command_ticks = 0
         self.last_ticked = -1      # the newest sample whose following tick has come
 
     @property
     def missing(self) -> int:
         return self.ticks - self.on_time - self.late
 
-    def tick(self, period: float, latest_command_step: int, previous_sample: int) -> None:
+    def tick(self, period: float, latest_command_step: int, previous_sample: int) -> bool:
         """One loop iteration after sample `previous_sample`: its measured period, and the step
-        of the newest command it applies."""
+        of the newest command there is. True if the tick applies that command, False if the
+        command is stale and the tick applies the safe command."""
         self.periods.add(period)
         self.ticks += 1
         self.last_ticked = previous_sample
         self.on_time += latest_command_step == previous_sample
+        fresh = self.max_command_age == 0 or previous_sample - latest_command_step <= self.max_command_age
+        self.safe_command_ticks += not fresh
+        return fresh
 
     def answered(self, sample: int, latency: float) -> None:
         """The first command answering `sample` came, `latency` seconds after the sample was
@@ -83,6 +97,7 @@ class LoopTiming:
 
     def summary(self) -> dict[str, float]:
         out = {"ticks": self.ticks, "on_time": self.on_time, "late": self.late, "missing": self.missing,
+               "safe_command_ticks": self.safe_command_ticks,
                "on_time_share": self.on_time / self.ticks if self.ticks else float("nan")}
         out.update(self.periods.summary("period"))
         out.update(percentiles_us("period_error", [abs(p - self.nominal) for p in self.periods.values]))

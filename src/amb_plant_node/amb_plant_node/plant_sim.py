@@ -16,6 +16,11 @@ middleware then repairs them only at the writer's next heartbeat, 100 ms here; s
 140 ticks without a command) costs the start, not the loop's counts. A tick that finds the
 command answering the sample before it is on time; a command that comes after that tick is
 late (the tick applied an older one), one that never comes missing (amb_core.timing.LoopTiming).
+A tick whose newest command answers a sample more than `max_command_age` samples back applies
+the safe command instead (the bias operating point of the beam, 0 V for a bearing's converters)
+and counts it: a stalled or backlogged estimator or controller must not steer the plant with
+what it computed from measurements that old. The command is applied again as soon as a fresh
+one comes.
 Period, period error, sensor-to-command latency and the counts go to /diagnostics.
 
 Both modes report samples_per_s from the loop closing (sample 0 answered) to the last command.
@@ -26,7 +31,8 @@ the next sample while the recorder is more than that many samples behind, so a l
 nothing.
 
 Parameters (besides those of every graph node, amb_ros.graph_node): mode, rate_hz, tick_spin [s] (free-running:
-poll the clock for this long before each tick instead of sleeping), stall_timeout [s],
+poll the clock for this long before each tick instead of sleeping), max_command_age [samples]
+(free-running, 0 = no limit), stall_timeout [s],
 max_stall_retries, wait_for_subscribers (subscribers of /amb/angle, or /amb/position, to wait for before sample 0),
 publish_clock, wait_for_recorder, max_recorder_lag (samples, 0 = no recorder back-pressure).
 """
@@ -41,7 +47,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Int64
 
 from amb_core.config import ConfigError
-from amb_core.timing import LoopTiming, wait_until
+from amb_core.timing import STALE_SAMPLES, LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
 from amb_ros.graph_node import GraphNode
 from amb_ros.messages import Rejected
@@ -67,6 +73,10 @@ class PlantSimNode(GraphNode):
         self.tick_spin = float(self.declare_parameter("tick_spin", 0.0).value)
         if tick_spin_problem(self.tick_spin, self.rate_hz):
             raise ConfigError("<ros parameters>", "plant_sim.tick_spin", tick_spin_problem(self.tick_spin, self.rate_hz))
+        self.max_command_age = int(self.declare_parameter("max_command_age", STALE_SAMPLES).value)
+        if self.max_command_age < 0:
+            raise ConfigError("<ros parameters>", "plant_sim.max_command_age",
+                              f"must be 0 (no limit) or a number of samples, got {self.max_command_age}")
         self.stall_timeout = self.declare_parameter("stall_timeout", 0.2).value
         self.max_retries = self.declare_parameter("max_stall_retries", 25).value
         self.wait_for = self.declare_parameter("wait_for_subscribers", 1).value
@@ -95,7 +105,7 @@ class PlantSimNode(GraphNode):
         self.lock = threading.Lock()
         self.latest: tuple[int, list[float]] | None = None
         self.publish_times: dict[int, float] = {}
-        self.timing = LoopTiming(1.0 / self.rate_hz)
+        self.timing = LoopTiming(1.0 / self.rate_hz, self.max_command_age)
         self.ticker: threading.Thread | None = None
         self.run_start: float | None = None     # wall time the command of sample 0 came (the loop closed)
         self.samples_per_s = float("nan")
@@ -109,6 +119,7 @@ class PlantSimNode(GraphNode):
                 summary = self.timing.summary()
             values.update({k: f"{v:.6g}" for k, v in summary.items()})
             values["rate_hz"] = f"{self.rate_hz:g}"
+            values["max_command_age"] = str(self.max_command_age)
         return values
 
     def graph_ready(self) -> bool:
@@ -251,7 +262,8 @@ class PlantSimNode(GraphNode):
             deadline += period
             with self.lock:
                 latest_step, u = self.latest     # set before this thread started
-                self.timing.tick(now - last_tick, latest_step, self.step)
+                if not self.timing.tick(now - last_tick, latest_step, self.step):
+                    u = self.safe_command
             last_tick = now
             self.trace.mark("work_start", "step", self.step)
             self.plant.step(u)
