@@ -92,3 +92,29 @@ def test_bad_scheduling_options_give_one_line_and_exit_2():
         proc = amb_hil("params", scenario, *args)
         lines = proc.stderr.strip().splitlines()
         assert proc.returncode == 2 and len(lines) == 1 and f"<command line>: {key}: " in lines[0], proc.stderr
+
+
+SUPERVISOR_PROBE = """
+import json, os, subprocess, sys
+from amb_ros.scheduling import supervisor_priority
+child = [sys.executable, "-c", "import os; print(os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)"]
+with supervisor_priority(int(sys.argv[1])):
+    inside = os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
+    started = subprocess.run(child, capture_output=True, text=True).stdout.split()
+print(json.dumps({"inside": inside, "child": [int(v) for v in started],
+                  "after": (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)}))
+"""
+
+
+def test_supervisor_runs_above_the_graph_and_its_children_start_ordinary():
+    proc = subprocess.run([sys.executable, "-c", SUPERVISOR_PROBE, "10"], capture_output=True, text=True,
+                          timeout=60, env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    ordinary = [os.SCHED_OTHER, 0]
+    assert result["child"] == ordinary and result["after"] == ordinary, result
+    policy, priority = result["inside"]
+    if policy & ~os.SCHED_RESET_ON_FORK == os.SCHED_FIFO:
+        assert priority == 12, result
+    else:      # refused: no CAP_SYS_NICE / rtprio limit here, as the realtime test's probe shows
+        assert [policy, priority] == ordinary and probe("realtime", 7)["refused"], result

@@ -25,7 +25,7 @@ from amb_core.config import ConfigError
 from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_core.timing import STALE_SAMPLES
 from amb_ros.profiles import profile_class
-from amb_ros.scheduling import realtime_priority_problem, recorder_niceness, tick_spin_problem
+from amb_ros.scheduling import realtime_priority_problem, recorder_niceness, supervisor_priority, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
 
 from .bag_runs import bag_to_run, last_diagnostics
@@ -149,35 +149,37 @@ def run_graph(scenario_file: Path, estimator: str | None, bag: Path, timeout_s: 
               trace_dir: Path | None = None) -> tuple[str, int]:
     """Run the graph to the end of the scenario (lockstep, or free-running at rate_hz); a
     scenario without an estimator node (bearing rigs) runs recorder, controller and plant.
-    Returns (failure message or '', plant exit code)."""
+    With realtime_priority, this process's supervising thread runs above the graph's
+    (amb_ros.scheduling.supervisor_priority). Returns (failure message or '', plant exit code)."""
     params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator or "", bag, record=True, rate_hz=rate_hz,
                           realtime_priority=realtime_priority, tick_spin=tick_spin, trace_dir=trace_dir)
     graph = Graph(params)
     failure, code = "", 0
-    try:
-        uses_estimator = profile_class(scenario_file).uses_estimator
-        for exe in (RECORDER, ESTIMATOR, CONTROLLER, PLANT):
-            if exe is not ESTIMATOR or uses_estimator:
-                graph.start(exe)
-        plant = graph.procs[-1][1]
-        start = time.monotonic()
-        while plant.poll() is None:
-            dead = graph.crashed(ignore=PLANT)
-            if dead:
-                failure = f"node {dead[0].node} ({dead[0].package}/{dead[0].name}) exited with status {dead[1]} during the run"
-                break
-            if timeout_s is not None and time.monotonic() - start > timeout_s:
-                failure = f"run exceeded {timeout_s:g} s"
-                break
-            time.sleep(0.05)
-        if not failure:
-            code = plant.returncode
-            if code != 0:
-                failure = f"node plant_sim ({PLANT.package}/{PLANT.name}) exited with status {code}"
-    except KeyboardInterrupt:
-        failure = "interrupted"
-    finally:
-        graph.stop_all()
+    with supervisor_priority(realtime_priority):
+        try:
+            uses_estimator = profile_class(scenario_file).uses_estimator
+            for exe in (RECORDER, ESTIMATOR, CONTROLLER, PLANT):
+                if exe is not ESTIMATOR or uses_estimator:
+                    graph.start(exe)
+            plant = graph.procs[-1][1]
+            start = time.monotonic()
+            while plant.poll() is None:
+                dead = graph.crashed(ignore=PLANT)
+                if dead:
+                    failure = f"node {dead[0].node} ({dead[0].package}/{dead[0].name}) exited with status {dead[1]} during the run"
+                    break
+                if timeout_s is not None and time.monotonic() - start > timeout_s:
+                    failure = f"run exceeded {timeout_s:g} s"
+                    break
+                time.sleep(0.05)
+            if not failure:
+                code = plant.returncode
+                if code != 0:
+                    failure = f"node plant_sim ({PLANT.package}/{PLANT.name}) exited with status {code}"
+        except KeyboardInterrupt:
+            failure = "interrupted"
+        finally:
+            graph.stop_all()
     return failure, code
 
 

@@ -9,6 +9,7 @@ exist once rclpy is initialised: every thread of the process has to be changed.
 from __future__ import annotations
 
 import ctypes
+from contextlib import contextmanager
 import gc
 import os
 
@@ -134,3 +135,29 @@ def make_process_realtime(priority: int) -> str:
     except (OSError, AttributeError) as exc:
         return f"SCHED_FIFO {priority} refused: {exc}"
     return ""
+
+
+@contextmanager
+def supervisor_priority(graph_priority: int):
+    """While the block runs, the calling thread (the one that supervises a graph run: its timeout,
+    a node that died, Ctrl-C) is SCHED_FIFO two above the graph's real-time threads
+    (`graph_priority`, 0 = ordinary: nothing changes). Its poll loop sleeps nearly all the time,
+    so it takes next to no CPU, but it runs when it wakes even while real-time threads hold both
+    cores: with it at ordinary scheduling, a spinning real-time thread kept a 300 s timeout from
+    firing for 18 minutes (make_process_realtime). SCHED_RESET_ON_FORK: the processes it starts
+    begin at ordinary scheduling and set their own. The policy before is restored afterwards
+    (the block may run inside a longer-lived process, such as a test or a bench). Refused (no
+    privilege) leaves the thread as it was."""
+    if graph_priority == 0:
+        yield
+        return
+    before = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(min(99, graph_priority + 2)))
+    except OSError:
+        yield
+        return
+    try:
+        yield
+    finally:
+        os.sched_setscheduler(0, *before)
