@@ -128,7 +128,18 @@ def test_stage_trace_lines_up_the_nodes_of_every_sample(voltage_run):
                 "hop      voltage_command: controller -> estimator"]
     for label in expected:
         assert label in rows, label
-        assert rows[label].samples >= middle - 1 and rows[label].p50_us > 0.0, (label, rows[label], middle)
+        assert rows[label].samples >= middle - 1, (label, rows[label], middle)
+        if not label.startswith("hop"):      # a computation or a publish call: one thread, start to end
+            assert rows[label].p50_us > 0.0, (label, rows[label])
+    # a hop may be negative (a reader can start before the publish call has returned from every
+    # reader), but no reader starts before the publish began: causality, sample by sample
+    for sender, topic, receiver in (("plant_sim", "angle", "estimator"), ("estimator", "state_estimate", "controller"),
+                                    ("controller", "voltage_command", "plant_sim"),
+                                    ("controller", "voltage_command", "estimator")):
+        sent, got = traces[sender], traces[receiver]
+        ks = [k for (kind, what, k) in got if kind == "in" and what == topic and ("publish_start", topic, k) in sent]
+        assert len(ks) >= middle
+        assert all(got["in", topic, k] > sent["publish_start", topic, k] for k in ks), (sender, topic, receiver)
     period = rows["sample period (plant_sim: voltage_command in, k -> k+1)"]
     assert period.samples == middle
     # causality: every period contains the plant's step and the hop that brings its command
