@@ -15,7 +15,8 @@ With RATE_HZ > 0 the ring is free-running, as `amb-hil run --rate-hz` runs the g
 sample 0 is answered the plant ticks in a thread of its own (one priority above the others
 under SCHED_FIFO) with the real plant's wait (amb_core.timing.wait_until, polling the last
 TICK_SPIN s) and counts (LoopTiming), and prints "free <key> <value> ..." with LoopTiming's
-summary; the estimator answers a sample as soon as its sensors are in.
+summary; the ring roles subscribe with the real nodes' free-running QoS (newest sample only,
+amb_ros.qos.LATEST_QOS) and the estimator answers the newest sample whose sensors are in.
 With TRACE_DIR the ring roles write stage marks there as the real nodes do (amb_ros.stage_trace,
 under the real nodes' names, so amb_bringup.stage_report lines them up the same way). Like the real plant it
 publishes sample k again when its command has not come within STALL_S (a ring under SCHED_FIFO
@@ -43,7 +44,7 @@ from amb_core.beam.plant import TRUE_STATE_NAMES
 from amb_core.timing import LoopTiming, wait_until
 from amb_interfaces import msg as amb_msg
 from amb_ros.messages import fill, stamp
-from amb_ros.qos import GRAPH_QOS
+from amb_ros.qos import GRAPH_QOS, loop_input_qos
 from amb_ros.scheduling import freeze_heap, lower_process_priority, make_process_realtime, recorder_niceness
 from amb_ros.stage_trace import stage_trace
 from amb_ros.topics import SENSOR_TOPICS, full_name, graph_topics
@@ -64,6 +65,7 @@ def main() -> int:
     rate_hz = float(sys.argv[5]) if len(sys.argv) > 5 else 0.0
     tick_spin = float(sys.argv[6]) if len(sys.argv) > 6 else 0.0
     trace_dir = sys.argv[7] if len(sys.argv) > 7 else ""
+    input_qos = loop_input_qos(rate_hz > 0)     # the ring roles' subscriptions, as the real nodes'
     real_name = {"plant": "plant_sim", "estimator": "estimator", "controller": "controller"}.get(role)
     trace = stage_trace(str(Path(trace_dir) / f"{real_name}{TRACE_SUFFIX}") if trace_dir and real_name else "",
                         real_name or role)
@@ -151,7 +153,7 @@ def main() -> int:
             state["done"] = True
 
         node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"),
-                                 on_free_command if rate_hz else on_command, GRAPH_QOS)
+                                 on_free_command if rate_hz else on_command, input_qos)
         while pubs["angle"].get_subscription_count() < 2 or node.count_publishers(topic("voltage_command")) < 1:
             rclpy.spin_once(node, timeout_sec=0.05)
         publish(0)
@@ -175,15 +177,22 @@ def main() -> int:
                     return
                 seen[kind].add(msg.step)
                 k = state["k"]
-                while k in seen["angle"] and k in seen["current"] and (rate_hz or k == 0 or k - 1 in seen["command"]):
+                if rate_hz:     # the newest sample whose sensors are in, skipping older ones, as the real one
+                    complete = [j for j in seen["angle"] if j >= k and j in seen["current"]]
+                    if complete:
+                        k = max(complete)
+                        estimate(k)
+                        turnarounds.append(time.perf_counter() - start)
+                        k += 1
+                while not rate_hz and k in seen["angle"] and k in seen["current"] and (k == 0 or k - 1 in seen["command"]):
                     estimate(k)
                     turnarounds.append(time.perf_counter() - start)
                     k += 1
                 state["k"] = k
             return cb
-        node.create_subscription(amb_msg.Angle, topic("angle"), make("angle"), GRAPH_QOS)
-        node.create_subscription(amb_msg.CoilCurrent, topic("current"), make("current"), GRAPH_QOS)
-        node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"), make("command"), GRAPH_QOS)
+        node.create_subscription(amb_msg.Angle, topic("angle"), make("angle"), input_qos)
+        node.create_subscription(amb_msg.CoilCurrent, topic("current"), make("current"), input_qos)
+        node.create_subscription(amb_msg.VoltageCommand, topic("voltage_command"), make("command"), input_qos)
     elif role == "controller":
         pub = node.create_publisher(amb_msg.VoltageCommand, topic("voltage_command"), GRAPH_QOS)
 
@@ -192,7 +201,7 @@ def main() -> int:
             trace.mark("in", "state_estimate", m.step)
             marked_publish(pub, "voltage_command", fill(amb_msg.VoltageCommand(voltage=[4.0, 4.0]), m.step, DT), m.step)
             turnarounds.append(time.perf_counter() - start)
-        node.create_subscription(amb_msg.StateEstimate, topic("state_estimate"), command, GRAPH_QOS)
+        node.create_subscription(amb_msg.StateEstimate, topic("state_estimate"), command, input_qos)
     elif role == "sink":
         import importlib
         for name, type_name in graph_topics(ns).items():

@@ -169,6 +169,24 @@ def test_without_the_correction_the_observer_only_has_the_coils_own_slow_pole():
     np.testing.assert_allclose((est - phi) / (-0.02 * PHI0), np.exp(natural * np.arange(1, 61) * TS), rtol=1e-6)
 
 
+def test_samples_without_measurements_step_only_the_coils_own_law():
+    """Skipped samples (a free-running graph that fell behind): the designed observer, given no
+    measurement, integrates eq. (12) alone, so its error decays with the coil's own pole as
+    without the correction, not with the observer's pole; at rest the predicted angle stays 0."""
+    obs = observer(DESIGN.flux.observer_gain, (0.98 * PHI0, 0.98 * PHI0))
+    obs.correct([0.0, I0, I0])     # the first sample: corrects the angle filter only
+    u = [R * I0] * 2
+    est = []
+    for _ in range(60):
+        obs.predict(u)
+        obs.skip()
+        est.append(obs.fluxes[0])
+    natural = -R * di_dphi(PHI0, L0) / N
+    error = (np.array(est) - PHI0) / (-0.02 * PHI0)
+    np.testing.assert_allclose(error / error[0], np.exp(natural * np.arange(60) * TS), rtol=1e-6)
+    assert float(obs.angle.dx[0] + obs.angle.x_op[0]) == pytest.approx(0.0, abs=1e-9)
+
+
 @pytest.mark.parametrize("gain_name", ["none", "designed"])
 def test_under_a_resistance_error_only_the_correction_keeps_the_flux(gain_name):
     """The coil is 20% warmer than the observer thinks (R_true = 1.2 R). At rest the plant holds i0

@@ -7,6 +7,7 @@ import os
 import subprocess
 import time
 
+import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -89,6 +90,54 @@ def test_estimator_rejects_nan_and_wrong_length_and_estimates_good_data(ros_node
     finally:
         proc.terminate()
         assert proc.wait(timeout=20) == 0
+
+
+def test_free_running_estimator_skips_to_the_newest_complete_sample(ros_node):
+    """Free-running, an estimator that is behind estimates the newest sample whose sensors are in:
+    samples 1 and 2 lack their currents, so once sample 3 is complete the filter steps over them
+    without a measurement (each predicted with the newest command, that of sample 0) and only
+    sample 3 gets an estimate, equal to the filter run offline that way."""
+    from amb_core.beam.design import design_beam
+    from amb_core.beam.estimation import BeamEstimator
+    from amb_core.beam.sensors import measurement_vector
+    ns = f"/amb_fault_{os.getpid()}_k"
+    proc = start(ESTIMATOR, ns, "-p", "estimator:=steady_state", "-p", "mode:=free_running")
+    try:
+        estimates, diag = [], {}
+        ros_node.create_subscription(amb_msg.StateEstimate, f"{ns}/state_estimate", estimates.append, GRAPH_QOS)
+        diagnostics_of(ros_node, "estimator", diag)
+        angle = ros_node.create_publisher(amb_msg.Angle, f"{ns}/angle", GRAPH_QOS)
+        current = ros_node.create_publisher(amb_msg.CoilCurrent, f"{ns}/current", GRAPH_QOS)
+        command = ros_node.create_publisher(amb_msg.VoltageCommand, f"{ns}/voltage_command", GRAPH_QOS)
+        assert spin_until(ros_node, lambda: angle.get_subscription_count() and current.get_subscription_count()
+                          and command.get_subscription_count())
+        sc = load_beam_scenario(SCENARIO)
+        bias = [float(v) for v in operating_command(sc.rig, sc.amplifier)]
+        samples = {0: (1e-3, [2.0, 2.1]), 3: (0.8e-3, [2.2, 1.9])}
+        angle.publish(stamped(amb_msg.Angle(angle=[samples[0][0]]), 0))
+        current.publish(stamped(amb_msg.CoilCurrent(current=samples[0][1]), 0))
+        assert spin_until(ros_node, lambda: len(estimates) == 1)
+        command.publish(stamped(amb_msg.VoltageCommand(voltage=bias), 0))
+        for k in (1, 2):
+            angle.publish(stamped(amb_msg.Angle(angle=[0.9e-3]), k))
+        angle.publish(stamped(amb_msg.Angle(angle=[samples[3][0]]), 3))
+        current.publish(stamped(amb_msg.CoilCurrent(current=samples[3][1]), 3))
+        assert spin_until(ros_node, lambda: len(estimates) == 2)
+        assert spin_until(ros_node, lambda: int(diag.get("skipped samples", 0)) == 2)
+        assert [e.step for e in estimates] == [0, 3]
+    finally:
+        proc.terminate()
+        assert proc.wait(timeout=20) == 0
+    design = design_beam(sc.rig, sc.setup)
+    ys = {k: measurement_vector(a, i, 3) for k, (a, i) in samples.items()}
+    offline = BeamEstimator("steady_state", design, sc.amplifier, ys[0])
+    offline.correct(ys[0])
+    for _ in (1, 2):
+        offline.predict(bias)
+        offline.skip()
+    offline.predict(bias)
+    expected = offline.correct(ys[3])
+    np.testing.assert_allclose(list(estimates[1].state), expected.state, rtol=1e-12, atol=1e-15)
 
 
 @contextmanager

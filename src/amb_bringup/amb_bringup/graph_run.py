@@ -75,7 +75,7 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
     mode = "lockstep" if rate_hz is None else "free_running"
     plant = {"wait_for_subscribers": 2 if record else 1, "mode": mode, "wait_for_recorder": record,
              "max_recorder_lag": RECORDER_LAG if record and rate_hz is None else 0}
-    controller = {}
+    controller = {"mode": mode}
     estimator_params = {"estimator": estimator, "mode": mode}
     for name, node in (("plant_sim", plant), ("controller", controller), ("estimator", estimator_params)):
         node["realtime_priority"] = int(realtime_priority)

@@ -47,7 +47,7 @@ class StateFeedbackLoop:
         self.controller = make_controller(profile.design, node.scenario)
         self.reference_changes = node.scenario.reference_changes()
         self.states = profile.design.model.A.shape[0]
-        node.create_subscription(amb_msg.StateEstimate, node.topic("state_estimate"), self.on_estimate, GRAPH_QOS)
+        node.create_subscription(amb_msg.StateEstimate, node.topic("state_estimate"), self.on_estimate, node.input_qos)
 
     def message(self, k: int, u, answer: bool = True):
         return command_message(self.node.scenario.amplifier, k, self.node.sample_time, u,
@@ -88,7 +88,7 @@ class AxisFeedbackLoop:
         self.last_reference = 0.0
         types = {"position": amb_msg.Position, "flux_density": amb_msg.FluxDensity, "current": amb_msg.CoilCurrent}
         for name in self.INPUTS:
-            node.create_subscription(types[name], node.topic(name), self._on(name), GRAPH_QOS)
+            node.create_subscription(types[name], node.topic(name), self._on(name), node.input_qos)
 
     def message(self, k: int, u, answer: bool = True):
         return bearing_messages.command_message(k, self.node.sample_time, u, *self.node.answer_store(k, answer))

@@ -41,7 +41,6 @@ class EstimatorNode(GraphNode):
                               "what they need themselves)")
         self.estimator_name = self.declare_parameter("estimator", "ekf_saturation").value
         self.scenario.require_estimator(self.estimator_name, "estimator (ROS parameter)")
-        self.free_running = self.declare_parameter("mode", "lockstep").value == "free_running"
         self.last_command = self.safe_command
         self.outputs = self.profile.design.model.C.shape[0]
         self.state_names = list(self.profile.design.model.state_names)
@@ -57,10 +56,10 @@ class EstimatorNode(GraphNode):
         # real one is made at the first measurement (its initial angle)
         BeamEstimator(self.estimator_name, self.profile.design, self.scenario.amplifier, self.profile.design.model.y_op)
         self.pub = self.create_publisher(amb_msg.StateEstimate, self.topic("state_estimate"), GRAPH_QOS)
-        self.create_subscription(amb_msg.Angle, self.topic("angle"), self.on_angle, GRAPH_QOS)
+        self.create_subscription(amb_msg.Angle, self.topic("angle"), self.on_angle, self.input_qos)
         if self.outputs > 1:
-            self.create_subscription(amb_msg.CoilCurrent, self.topic("current"), self.on_current, GRAPH_QOS)
-        self.create_subscription(self.command.msg_class, self.topic(self.command.topic), self.on_command, GRAPH_QOS)
+            self.create_subscription(amb_msg.CoilCurrent, self.topic("current"), self.on_current, self.input_qos)
+        self.create_subscription(self.command.msg_class, self.topic(self.command.topic), self.on_command, self.input_qos)
 
     def diagnostic_values(self) -> dict[str, str]:
         return {"estimator": self.estimator_name, "next_step": str(self.next_step)}
@@ -97,6 +96,13 @@ class EstimatorNode(GraphNode):
     def sensors_ready(self, k: int) -> bool:
         return k in self.angles and (self.outputs == 1 or k in self.currents)
 
+    def newest_command(self, upto: int) -> list[float]:
+        """Free-running: the newest command answering a sample up to `upto` (the plant applied
+        that one too; the bias command before the first); older ones are dropped."""
+        for j in sorted(j for j in self.commands if j <= upto):
+            self.last_command, self.last_command_step = self.commands.pop(j), j
+        return self.last_command
+
     def command_for(self, k: int) -> list[float] | None:
         """The command to predict sample k with, or None while it is not known yet."""
         if not self.free_running:
@@ -106,12 +112,33 @@ class EstimatorNode(GraphNode):
             return u
         if k - 1 not in self.commands and not self.sensors_ready(k):
             return None
-        for j in sorted(j for j in self.commands if j <= k - 1):
-            self.last_command, self.last_command_step = self.commands.pop(j), j
-        return self.last_command
+        return self.newest_command(k - 1)
+
+    def skip_to_newest_sample(self) -> None:
+        """Free-running: if the sensors of a later sample than next_step are complete, the
+        samples before it get no estimate. Their measurements are incomplete or were dropped
+        unread (the newest sample only, amb_ros.qos.LATEST_QOS): the filter steps over each
+        with the newest command and no measurement (the prediction stands for its estimate),
+        and they are counted."""
+        complete = [j for j in self.angles if j > self.next_step and self.sensors_ready(j)]
+        if not complete or self.estimator is None:
+            return
+        newest = max(complete)
+        for k in range(self.next_step, newest):
+            if k > 0 and not self.predicted:
+                self.estimator.predict(self.newest_command(k - 1))
+            self.estimator.skip()
+            self.predicted = False
+        self.counts["skipped samples"] += newest - self.next_step
+        self.next_step = newest
+        for store in (self.angles, self.currents):
+            for j in [j for j in store if j < newest]:
+                del store[j]
 
     def process(self) -> None:
         while True:
+            if self.free_running:
+                self.skip_to_newest_sample()
             k = self.next_step
             if k > 0 and not self.predicted:
                 u_prev = self.command_for(k)

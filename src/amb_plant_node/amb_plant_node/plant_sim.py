@@ -30,7 +30,7 @@ per-sample topic (/amb/recorder/progress >= -1). In lockstep with `max_recorder_
 the next sample while the recorder is more than that many samples behind, so a long run loses
 nothing.
 
-Parameters (besides those of every graph node, amb_ros.graph_node): mode, rate_hz, tick_spin [s] (free-running:
+Parameters (besides those of every graph node, amb_ros.graph_node): rate_hz, tick_spin [s] (free-running:
 poll the clock for this long before each tick instead of sleeping), max_command_age [samples]
 (free-running, 0 = no limit), stall_timeout [s],
 max_stall_retries, wait_for_subscribers (subscribers of /amb/angle, or /amb/position, to wait for before sample 0),
@@ -58,15 +58,11 @@ from amb_ros.topics import CLOCK_TOPIC, RECORDER_PROGRESS_TOPIC
 
 EXIT_STALLED = 3
 PROGRESS_PERIOD_S = 2.0
-MODES = ("lockstep", "free_running")
 
 
 class PlantSimNode(GraphNode):
     def __init__(self):
         super().__init__("plant_sim")
-        self.mode = self.declare_parameter("mode", "lockstep").value
-        if self.mode not in MODES:
-            raise ConfigError("<ros parameters>", "plant_sim.mode", f"unknown mode {self.mode!r}; choose lockstep or free_running")
         self.rate_hz = float(self.declare_parameter("rate_hz", 1000.0).value)
         if not self.rate_hz > 0:
             raise ConfigError("<ros parameters>", "plant_sim.rate_hz", f"must be positive, got {self.rate_hz}")
@@ -97,7 +93,7 @@ class PlantSimNode(GraphNode):
                      for name, t in self.profile.sensor_topics.items()}
         self.pubs[CLOCK_TOPIC] = self.create_publisher(Clock, CLOCK_TOPIC, GRAPH_QOS)
         self.command_topic = self.topic(self.command.topic)
-        self.create_subscription(self.command.msg_class, self.command_topic, self.on_command, GRAPH_QOS)
+        self.create_subscription(self.command.msg_class, self.command_topic, self.on_command, self.input_qos)
         if self.max_recorder_lag > 0 or self.wait_for_recorder:
             self.create_subscription(Int64, self.topic(RECORDER_PROGRESS_TOPIC), self.on_recorder_progress, GRAPH_QOS)
         self.outbox: list = []
@@ -114,7 +110,7 @@ class PlantSimNode(GraphNode):
     def diagnostic_values(self) -> dict[str, str]:
         values = {"step": str(self.step), "last_step": str(self.last_step), "mode": self.mode,
                   "samples_per_s": f"{self.samples_per_s:.6g}"}
-        if self.mode == "free_running":
+        if self.free_running:
             with self.lock:
                 summary = self.timing.summary()
             values.update({k: f"{v:.6g}" for k, v in summary.items()})
@@ -156,7 +152,7 @@ class PlantSimNode(GraphNode):
             return
         if self.run_start is None and msg.step == 0:
             self.run_start = time.monotonic()
-        if self.mode == "free_running":
+        if self.free_running:
             self.on_free_running_command(msg.step, u)
             return
         if msg.step != self.step:

@@ -8,7 +8,9 @@ estimate, or the last sensor message of k) to the return of the publish that ans
 plant: every message of the next sample). It is this node's share of the loop's period or
 latency; on /diagnostics as turnaround_p50_us, _p99_us, _max_us over the last samples.
 
-Parameters of every graph node: scenario (YAML path), topic_namespace (/amb),
+Parameters of every graph node: scenario (YAML path), mode (lockstep | free_running: the plant's
+timing mode, which the estimator and controller follow; free-running they subscribe to the loop's
+topics with amb_ros.qos.LATEST_QOS), topic_namespace (/amb),
 realtime_priority (SCHED_FIFO priority of every thread of the process, 0 = ordinary),
 trace_file (where to write the node's stage marks as it ends, amb_ros.stage_trace; empty = none)."""
 from __future__ import annotations
@@ -25,7 +27,7 @@ from amb_core.timing import DurationWindow
 
 from .messages import checked_values
 from .profiles import load_profile
-from .qos import DIAGNOSTICS_QOS
+from .qos import DIAGNOSTICS_QOS, loop_input_qos
 from .scheduling import make_process_realtime, realtime_priority_problem
 from .stage_trace import stage_trace
 from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
@@ -33,6 +35,7 @@ from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
 DIAGNOSTICS_PERIOD_S = 1.0
 ACK_TIMEOUT_S = 2.0
 REPUBLISH_MEMORY = 8     # samples whose answers are kept for re-published samples
+MODES = ("lockstep", "free_running")
 
 
 class GraphNode(Node):
@@ -44,6 +47,11 @@ class GraphNode(Node):
         if not path:
             raise ConfigError("<ros parameters>", f"{name}.scenario", "missing parameter (path of a scenario YAML)")
         self.namespace = self.declare_parameter("topic_namespace", DEFAULT_NAMESPACE).value
+        self.mode = self.declare_parameter("mode", "lockstep").value
+        if self.mode not in MODES:
+            raise ConfigError("<ros parameters>", f"{name}.mode", f"unknown mode {self.mode!r}; choose lockstep or free_running")
+        self.free_running = self.mode == "free_running"
+        self.input_qos = loop_input_qos(self.free_running)    # of the loop's topics
         self.profile = load_profile(path)
         self.scenario = self.profile.scenario
         self.sample_time = self.profile.sample_time

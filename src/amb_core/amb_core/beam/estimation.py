@@ -188,3 +188,7 @@ class BeamEstimator:
     def correct(self, measurement) -> Estimate:
         """Second half of `step`: correct with the measurement of this sample."""
         return self.filter.correct(np.asarray(measurement, float))
+
+    def skip(self) -> None:
+        """Instead of `correct`: this sample has no measurement (see the filters' `skip`)."""
+        self.filter.skip()

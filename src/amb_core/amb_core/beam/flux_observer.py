@@ -13,7 +13,9 @@ flux stays >= 0, in the observer as in the plant.
 
 Without the correction (L_ob = 0) eq. (15) is eq. (12) run on the model: it only integrates, its
 own pole is the coil's R/L (-77 1/s at bias), and with a wrong R it settles on the wrong flux
-(R_true/R_obs i at rest). The correction is what makes it an observer.
+(R_true/R_obs i at rest). The correction is what makes it an observer. A sample without
+measurements (one a free-running graph skipped, `skip`) is stepped so, at the gaps of the
+predicted angle.
 
 Pole and gain: linearised at a point, the error e = Phi_es - Phi obeys de/dt = -(R/N + L_ob)
 (di/dPhi) e, di/dPhi the slope of eq. (13) (eq. (13): di/dPhi = (2 l/(mu0 S) + l_Fe/(b_k S)) / N).
@@ -111,11 +113,15 @@ class FluxObserver(_PredictCorrect):
         self.angle.predict((self.estimated_force(),))
         self._voltages = (limited_voltage(float(u_prev[0]), self._udc), limited_voltage(float(u_prev[1]), self._udc))
 
-    def flux_step(self, phi: float, gap: float, voltage: float, current: float) -> tuple[float, float]:
-        """(Phi_es one sample later, i_es before the step): eq. (15) by exponential Euler (module docstring)."""
+    def flux_step(self, phi: float, gap: float, voltage: float, current: float | None) -> tuple[float, float]:
+        """(Phi_es one sample later, i_es before the step): eq. (15) by exponential Euler (module
+        docstring). current None: no measurement, eq. (15) without its correction term (the
+        coil's own law, N dPhi/dt = u - R i(Phi))."""
         i_es, di_dphi, _ = self.circuit.current_partials(phi, gap)          # eq. (13) and its slope
-        rate = (voltage - self._res * i_es) / self._turns - self.gain * (i_es - current)   # eq. (15)
-        decay = (self._res / self._turns + self.gain) * di_dphi
+        gain = 0.0 if current is None else self.gain
+        correction = 0.0 if current is None else gain * (i_es - current)
+        rate = (voltage - self._res * i_es) / self._turns - correction     # eq. (15)
+        decay = (self._res / self._turns + gain) * di_dphi
         phi_next = phi + rate * (-math.expm1(-decay * self.sample_time)) / decay
         if self._unipolar and phi_next < 0.0:
             phi_next = 0.0
@@ -135,6 +141,16 @@ class FluxObserver(_PredictCorrect):
         angle = self.angle.correct((theta,))
         return Estimate(np.array([angle.state[0], angle.state[1], *self.fluxes]), None,
                         np.array([angle.innovation[0], i1 - i_es[0], i2 - i_es[1]]), 0.0)
+
+    def skip(self) -> None:
+        """This sample has no measurement: after `predict`, step eq. (15) without its correction
+        term at the gaps of the predicted angle; the angle filter keeps its prediction."""
+        if self._voltages is None:
+            return
+        theta = float(self.angle.dx[0] + self.angle.x_op[0])
+        self.fluxes = [self.flux_step(phi, gap, v, None)[0]
+                       for phi, gap, v in zip(self.fluxes, self.rig.gaps(theta), self._voltages)]
+        self._voltages = None
 
 
 def flux_observer_of(design: "BeamDesign", theta0: float, fluxes=None) -> FluxObserver:

@@ -53,6 +53,11 @@ class _PredictCorrect:
             self.predict(u_prev)
         return self.correct(y)         # clears _first
 
+    def skip(self) -> None:
+        """This sample has no measurement: after its `predict`, the prediction stands for its
+        estimate and the next `predict` starts from it (a Kalman filter's missing measurement:
+        no correction, the covariance keeps growing)."""
+
 
 @jitable
 def gain_and_posterior(P, C, Rd):
