@@ -12,7 +12,7 @@ history of one sample per topic, so that a node that fell behind takes the newes
 older ones it never took are dropped by the middleware before they cost it a callback. A loop
 that cannot keep up then skips samples instead of answering a growing backlog: with deep
 readers and ordinary scheduling on 2 cores the sensor-to-command latency of the beam at 1 kHz
-grew to 45 ms at the median, 205 ms at p99 (docs/performance.md). The publishers keep GRAPH_QOS,
+grew to 44 ms at the median, 218 ms at p99 (docs/performance.md, run 15). The publishers keep GRAPH_QOS,
 so the recorder still gets every sample.
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
