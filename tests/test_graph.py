@@ -247,6 +247,8 @@ def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
     # the command prints the loop timing the plant reported last
     assert f"loop timing at 500 Hz ({last['scheduling']})" in proc.stdout
     assert f"ticks {ticks}: on time {last['on_time']} " in proc.stdout
+    skipped = last_diagnostics(bag, "estimator").get("skipped samples", "0")
+    assert f"samples the estimator skipped to catch up: {skipped}" in proc.stdout
     # the trace: one tick mark per tick, each after the publish of the sample before it; the
     # commands it finds after their next tick are ticks the plant counted late (or missing)
     traces = load_traces(tmp_path / "trace")

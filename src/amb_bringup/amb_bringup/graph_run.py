@@ -247,7 +247,8 @@ def main(args) -> int:
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
     if args.free_running is not None and bag.exists():
-        print(format_loop_timing(last_diagnostics(bag, PLANT.node)) + "\n")
+        estimator_diagnostics = last_diagnostics(bag, ESTIMATOR.node) if estimator else None
+        print(format_loop_timing(last_diagnostics(bag, PLANT.node), estimator_diagnostics) + "\n")
     if trace_dir is not None:
         traces = load_traces(trace_dir)
         print(f"where the samples' time went (stage trace in {trace_dir}):\n{format_stages(stages(traces))}\n")

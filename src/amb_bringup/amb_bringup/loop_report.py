@@ -15,8 +15,9 @@ def number(value) -> str:
         return "-"
 
 
-def format_loop_timing(plant: dict[str, str]) -> str:
-    """The plant's last diagnostics of a free-running run as a few lines ('' without them)."""
+def format_loop_timing(plant: dict[str, str], estimator: dict[str, str] | None = None) -> str:
+    """The plant's last diagnostics of a free-running run as a few lines ('' without them), with
+    the samples the estimator skipped (its last diagnostics; None: the graph has no estimator)."""
     if "ticks" not in plant:
         return ""
     def row(label: str, key: str) -> str:
@@ -29,6 +30,8 @@ def format_loop_timing(plant: dict[str, str]) -> str:
              f"safe command applied {plant.get('safe_command_ticks', '-')}",
              row("period", "period"), row("period error", "period_error"),
              row("sensors to command latency", "latency")]
+    if estimator is not None:
+        lines.append(f"  samples the estimator skipped to catch up: {estimator.get('skipped samples', '0')}")
     if plant.get("safe_command_ticks", "0") not in ("0", "-"):
         lines.append(f"  warning: {plant['safe_command_ticks']} ticks found only commands more than "
                      f"{plant.get('max_command_age', '?')} samples old and applied the safe command instead")
