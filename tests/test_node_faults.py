@@ -56,16 +56,29 @@ def stamped(msg, step):
     return msg
 
 
-def test_estimator_rejects_nan_and_wrong_length_and_estimates_good_data(ros_node):
-    ns = f"/amb_fault_{os.getpid()}_e"
-    proc = start(ESTIMATOR, ns, "-p", "estimator:=steady_state")
+@contextmanager
+def estimator_under_test(ros_node, suffix: str, *extra):
+    """A steady-state estimator node in a namespace of its own: (the estimates it sends, its
+    diagnostics, publishers of angle, current and voltage_command to it). Ended by SIGTERM,
+    which it must survive cleanly."""
+    ns = f"/amb_fault_{os.getpid()}_{suffix}"
+    proc = start(ESTIMATOR, ns, "-p", "estimator:=steady_state", *extra)
     try:
         estimates, diag = [], {}
         ros_node.create_subscription(amb_msg.StateEstimate, f"{ns}/state_estimate", estimates.append, GRAPH_QOS)
         diagnostics_of(ros_node, "estimator", diag)
-        angle = ros_node.create_publisher(amb_msg.Angle, f"{ns}/angle", GRAPH_QOS)
-        current = ros_node.create_publisher(amb_msg.CoilCurrent, f"{ns}/current", GRAPH_QOS)
-        assert spin_until(ros_node, lambda: angle.get_subscription_count() and current.get_subscription_count())
+        pubs = {name: ros_node.create_publisher(t, f"{ns}/{name}", GRAPH_QOS) for name, t in
+                (("angle", amb_msg.Angle), ("current", amb_msg.CoilCurrent), ("voltage_command", amb_msg.VoltageCommand))}
+        assert spin_until(ros_node, lambda: all(p.get_subscription_count() for p in pubs.values()))
+        yield estimates, diag, pubs
+    finally:
+        proc.terminate()
+        assert proc.wait(timeout=20) == 0
+
+
+def test_estimator_rejects_nan_and_wrong_length_and_estimates_good_data(ros_node):
+    with estimator_under_test(ros_node, "e") as (estimates, diag, pubs):
+        angle, current, command = pubs["angle"], pubs["current"], pubs["voltage_command"]
         angle.publish(stamped(amb_msg.Angle(angle=[math.nan]), 0))
         current.publish(stamped(amb_msg.CoilCurrent(current=[2.0, 2.0, 2.0]), 0))
         assert spin_until(ros_node, lambda: int(diag.get("rejected angle", 0)) >= 1
@@ -78,8 +91,6 @@ def test_estimator_rejects_nan_and_wrong_length_and_estimates_good_data(ros_node
         # the command of sample 0, then sample 1: estimated; the same command again is dropped
         sc = load_beam_scenario(SCENARIO)
         bias = [float(v) for v in operating_command(sc.rig, sc.amplifier)]
-        command = ros_node.create_publisher(amb_msg.VoltageCommand, f"{ns}/voltage_command", GRAPH_QOS)
-        assert spin_until(ros_node, lambda: command.get_subscription_count())
         command.publish(stamped(amb_msg.VoltageCommand(voltage=bias), 0))
         angle.publish(stamped(amb_msg.Angle(angle=[1e-3]), 1))
         current.publish(stamped(amb_msg.CoilCurrent(current=[2.0, 2.0]), 1))
@@ -87,9 +98,6 @@ def test_estimator_rejects_nan_and_wrong_length_and_estimates_good_data(ros_node
         command.publish(stamped(amb_msg.VoltageCommand(voltage=bias), 0))
         assert spin_until(ros_node, lambda: int(diag.get("stale or duplicate commands", 0)) == 1)
         assert len(estimates) == 2
-    finally:
-        proc.terminate()
-        assert proc.wait(timeout=20) == 0
 
 
 def test_free_running_estimator_skips_to_the_newest_complete_sample(ros_node):
@@ -100,20 +108,11 @@ def test_free_running_estimator_skips_to_the_newest_complete_sample(ros_node):
     from amb_core.beam.design import design_beam
     from amb_core.beam.estimation import BeamEstimator
     from amb_core.beam.sensors import measurement_vector
-    ns = f"/amb_fault_{os.getpid()}_k"
-    proc = start(ESTIMATOR, ns, "-p", "estimator:=steady_state", "-p", "mode:=free_running")
-    try:
-        estimates, diag = [], {}
-        ros_node.create_subscription(amb_msg.StateEstimate, f"{ns}/state_estimate", estimates.append, GRAPH_QOS)
-        diagnostics_of(ros_node, "estimator", diag)
-        angle = ros_node.create_publisher(amb_msg.Angle, f"{ns}/angle", GRAPH_QOS)
-        current = ros_node.create_publisher(amb_msg.CoilCurrent, f"{ns}/current", GRAPH_QOS)
-        command = ros_node.create_publisher(amb_msg.VoltageCommand, f"{ns}/voltage_command", GRAPH_QOS)
-        assert spin_until(ros_node, lambda: angle.get_subscription_count() and current.get_subscription_count()
-                          and command.get_subscription_count())
-        sc = load_beam_scenario(SCENARIO)
-        bias = [float(v) for v in operating_command(sc.rig, sc.amplifier)]
-        samples = {0: (1e-3, [2.0, 2.1]), 3: (0.8e-3, [2.2, 1.9])}
+    sc = load_beam_scenario(SCENARIO)
+    bias = [float(v) for v in operating_command(sc.rig, sc.amplifier)]
+    samples = {0: (1e-3, [2.0, 2.1]), 3: (0.8e-3, [2.2, 1.9])}
+    with estimator_under_test(ros_node, "k", "-p", "mode:=free_running") as (estimates, diag, pubs):
+        angle, current, command = pubs["angle"], pubs["current"], pubs["voltage_command"]
         angle.publish(stamped(amb_msg.Angle(angle=[samples[0][0]]), 0))
         current.publish(stamped(amb_msg.CoilCurrent(current=samples[0][1]), 0))
         assert spin_until(ros_node, lambda: len(estimates) == 1)
@@ -125,9 +124,6 @@ def test_free_running_estimator_skips_to_the_newest_complete_sample(ros_node):
         assert spin_until(ros_node, lambda: len(estimates) == 2)
         assert spin_until(ros_node, lambda: int(diag.get("skipped samples", 0)) == 2)
         assert [e.step for e in estimates] == [0, 3]
-    finally:
-        proc.terminate()
-        assert proc.wait(timeout=20) == 0
     design = design_beam(sc.rig, sc.setup)
     ys = {k: measurement_vector(a, i, 3) for k, (a, i) in samples.items()}
     offline = BeamEstimator("steady_state", design, sc.amplifier, ys[0])
