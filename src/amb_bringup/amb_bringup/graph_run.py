@@ -17,6 +17,7 @@ from pathlib import Path
 
 import yaml
 from ament_index_python.packages import get_package_prefix
+from mcap.exceptions import McapError
 
 from amb_core.beam.design import design_beam
 from amb_core.beam.metrics import beam_metrics
@@ -247,8 +248,11 @@ def main(args) -> int:
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
     if args.free_running is not None and bag.exists():
-        estimator_diagnostics = last_diagnostics(bag, ESTIMATOR.node) if estimator else None
-        print(format_loop_timing(last_diagnostics(bag, PLANT.node), estimator_diagnostics) + "\n")
+        try:
+            estimator_diagnostics = last_diagnostics(bag, ESTIMATOR.node) if estimator else None
+            print(format_loop_timing(last_diagnostics(bag, PLANT.node), estimator_diagnostics) + "\n")
+        except (ValueError, OSError, McapError) as exc:
+            print(f"amb-hil: cannot read the loop timing back from {bag}: {exc}", file=sys.stderr)
     if trace_dir is not None:
         traces = load_traces(trace_dir)
         print(f"where the samples' time went (stage trace in {trace_dir}):\n{format_stages(stages(traces))}\n")
