@@ -320,3 +320,52 @@ def test_ctrl_c_stops_every_node_and_leaves_a_readable_bag(tmp_path):
     with open(bag, "rb") as f:
         reader = make_reader(f)
         assert reader.get_summary().statistics.message_count > 0
+
+
+def test_report_reads_a_run_back_from_its_bag_alone(tmp_path):
+    """`amb-hil report` at a desk without the run's files: the configuration comes from the bag.
+    Its metrics are the offline run's (the lockstep graph equals it), computed by `sim` while
+    the files still existed."""
+    import shutil
+    import yaml
+    from helpers import amb_hil
+    files = tmp_path / "files"
+    files.mkdir()
+    scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.004, step_time=0.002)
+    doc = yaml.safe_load(scenario_file.read_text())
+    for key in ("rig", "setups"):
+        doc[key] = str(shutil.copy(doc[key], files))
+    scenario_file = files / "desk_test.yaml"
+    scenario_file.write_text(yaml.safe_dump(doc))
+    bag = tmp_path / "desk.mcap"
+    failure, code = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120)
+    assert failure == "" and code == 0
+    offline = amb_hil("sim", scenario_file, "--estimator", "ekf_saturation")
+    assert offline.returncode == 0, offline.stderr
+    samples = load_beam_scenario(scenario_file).steps + 1
+    shutil.rmtree(files)
+    report = amb_hil("report", bag, "--plot", tmp_path / "desk.png", cwd=tmp_path)
+    assert report.returncode == 0, report.stderr
+
+    def rows(text):      # the metrics and estimation-error rows of the recorded estimator
+        return [line for line in text.splitlines() if line.startswith("ekf_saturation ")]
+    assert len(rows(offline.stdout)) == 2 and rows(report.stdout) == rows(offline.stdout)
+    assert f"bag: {bag} ({samples} samples)" in report.stdout
+    assert (tmp_path / "desk.png").stat().st_size > 10_000
+    assert "loop timing" not in report.stdout           # a lockstep run has none
+
+
+def test_report_refuses_a_bag_without_a_run_configuration_with_one_line(tmp_path):
+    from amb_bringup.bag import BagWriter
+    from helpers import amb_hil
+    bare = tmp_path / "bare.mcap"
+    with BagWriter(bare):
+        pass
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_text("not a bag\n")
+    for path, reason in ((bare, "carries no run configuration"), (garbage, "not a readable MCAP file"),
+                         (tmp_path / "missing.mcap", "no such file")):
+        proc = amb_hil("report", path)
+        assert proc.returncode == 2, proc
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and str(path) in lines[0] and reason in lines[0], proc.stderr

@@ -44,6 +44,11 @@ def cmd_run(args) -> int:
     return graph_run.main(args)
 
 
+def cmd_report(args) -> int:
+    from . import bag_report
+    return bag_report.main(args)
+
+
 def cmd_params(args) -> int:
     from . import graph_run
     return graph_run.params_main(args)
@@ -120,6 +125,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--trace", metavar="DIR", help="the nodes write their stage marks to DIR; print where each "
                                                   "sample's time went (hops, publishes, computation, period)")
     g.set_defaults(func=cmd_run)
+
+    rp = sub.add_parser("report", help="a recorded run read back from its bag alone (configuration from its "
+                                       "attachments): loop timing, metrics table, plot")
+    rp.add_argument("bag", help="an .mcap written by `run`, `demo` or `sim --out`")
+    rp.add_argument("--plot", help="write a PNG of the recorded run")
+    rp.set_defaults(func=cmd_report)
 
     q = sub.add_parser("params", help="write the ROS 2 parameters file of a scenario's nodes (for ros2 run)")
     add_graph_options(q)

@@ -17,10 +17,7 @@ from pathlib import Path
 
 import yaml
 from ament_index_python.packages import get_package_prefix
-from mcap.exceptions import McapError
 
-from amb_core.beam.design import design_beam
-from amb_core.beam.metrics import beam_metrics
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 from amb_core.hybrid.scenario import load_bearing_scenario
@@ -29,10 +26,8 @@ from amb_ros.profiles import profile_class
 from amb_ros.scheduling import realtime_priority_problem, recorder_niceness, supervisor_priority, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
 
-from .bag_runs import bag_to_run, last_diagnostics
+from .bag_report import report_bag
 from .cli_paths import repo_root
-from .loop_report import format_loop_timing
-from .sim_report import print_scenario, stability_warnings
 from .stage_report import format_stages, late_samples, load_traces, stages, trace_file
 
 STOP_TIMEOUT_S = 10.0
@@ -219,23 +214,6 @@ def params_main(args) -> int:
     return 0
 
 
-def report_bearing_bag(args, scenario, bag: Path, failure: str) -> int:
-    from .bag_runs import bag_to_axis_runs
-    from .bearing_report import metrics_of, print_metrics
-    try:
-        runs = bag_to_axis_runs(bag, scenario, DEFAULT_NAMESPACE, failure)
-    except (ValueError, OSError) as exc:
-        print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)
-        return 1
-    print_metrics(scenario, [metrics_of(scenario, i, r) for i, r in enumerate(runs)], "node graph, from the bag")
-    if args.plot:
-        from .bearing_plots import plot_runs
-        plot_runs(scenario, runs, Path(args.plot))
-        print(f"\nplot written to {args.plot}")
-    print(f"\nbag: {bag} ({len(runs[0].time)} samples)")
-    return 1 if failure else 0
-
-
 def main(args) -> int:
     scenario_file, scenario, estimator = graph_arguments(args)
     bag = Path(args.out or f"runs/{scenario.name}.mcap")
@@ -247,12 +225,6 @@ def main(args) -> int:
                            realtime_priority=args.realtime_priority, tick_spin=args.tick_spin, trace_dir=trace_dir)
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
-    if args.free_running is not None and bag.exists():
-        try:
-            estimator_diagnostics = last_diagnostics(bag, ESTIMATOR.node) if estimator else None
-            print(format_loop_timing(last_diagnostics(bag, PLANT.node), estimator_diagnostics) + "\n")
-        except (ValueError, OSError, McapError) as exc:
-            print(f"amb-hil: cannot read the loop timing back from {bag}: {exc}", file=sys.stderr)
     if trace_dir is not None:
         traces = load_traces(trace_dir)
         print(f"where the samples' time went (stage trace in {trace_dir}):\n{format_stages(stages(traces))}\n")
@@ -260,18 +232,4 @@ def main(args) -> int:
         if late:
             print(f"where the {len(late)} samples whose command missed the next tick lost the time:\n"
                   f"{format_stages(stages(traces, only=late))}\n")
-    if estimator is None:
-        return report_bearing_bag(args, scenario, bag, failure)
-    design = design_beam(scenario.rig, scenario.setup)
-    try:
-        run = bag_to_run(bag, scenario, design, estimator, DEFAULT_NAMESPACE, failure)
-    except (ValueError, OSError) as exc:
-        print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)
-        return 1
-    print_scenario(scenario, [run], [beam_metrics(run)], stability_warnings(design, scenario.amplifier))
-    if args.plot:
-        from .plots import plot_beam_runs
-        plot_beam_runs([(scenario, [run])], args.plot)
-        print(f"\nplot written to {args.plot}")
-    print(f"\nbag: {bag} ({len(run.time)} samples)")
-    return 1 if failure else 0
+    return report_bag(bag, scenario_file, estimator, args.plot, failure)

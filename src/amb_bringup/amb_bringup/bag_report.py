@@ -1,0 +1,149 @@
+"""What a recorded run says about itself, read back from its .mcap alone: the loop timing of a
+free-running run, the metrics table and the plot. `amb-hil run` prints it after the run;
+`amb-hil report BAG` prints it for any bag recorded before, at a desk without the run's files:
+the configuration comes from the bag's attachments (the scenario and the rig and setups files
+it names, amb_bringup.run_config), the estimator from the recorded estimates."""
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+import yaml
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from amb_core.beam.design import design_beam
+from amb_core.beam.metrics import beam_metrics
+from amb_core.beam.scenario import load_beam_scenario
+from amb_core.config import ConfigError
+from amb_core.hybrid.scenario import load_bearing_scenario
+from amb_ros.profiles import profile_class
+from amb_ros.topics import DEFAULT_NAMESPACE, ESTIMATE_TOPIC, full_name
+
+from .bag_runs import bag_to_axis_runs, bag_to_run, last_diagnostics
+from .loop_report import format_loop_timing
+from .sim_report import print_scenario, stability_warnings
+
+CONFIG_PREFIX = "config/"      # attachment names of the run's configuration files (run_config)
+BAG_READ_ERRORS = (ValueError, OSError, McapError)
+
+
+def print_loop_timing(bag: Path, has_estimator: bool) -> None:
+    """The plant's loop timing, if the bag holds a free-running run (its last diagnostics say so)."""
+    try:
+        plant = last_diagnostics(bag, "plant_sim")
+        if plant.get("mode") != "free_running":
+            return
+        estimator = last_diagnostics(bag, "estimator") if has_estimator else None
+    except BAG_READ_ERRORS as exc:
+        print(f"amb-hil: cannot read the loop timing back from {bag}: {exc}", file=sys.stderr)
+        return
+    print(format_loop_timing(plant, estimator) + "\n")
+
+
+def report_bag(bag: Path, scenario_file: Path, estimator: str | None, plot: str | None, failure: str = "") -> int:
+    """Loop timing (free-running), metrics table and plot of the run in `bag`, a run of
+    `scenario_file` (estimator None: a bearing scenario, no estimator node). 1 if the run failed
+    or cannot be read back."""
+    print_loop_timing(bag, estimator is not None)
+    try:
+        if estimator is None:
+            samples = report_bearing(bag, load_bearing_scenario(scenario_file), plot, failure)
+        else:
+            samples = report_beam(bag, load_beam_scenario(scenario_file), estimator, plot, failure)
+    except BAG_READ_ERRORS as exc:
+        print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)
+        return 1
+    if plot:
+        print(f"\nplot written to {plot}")
+    print(f"\nbag: {bag} ({samples} samples)")
+    return 1 if failure else 0
+
+
+def report_beam(bag: Path, scenario, estimator: str, plot: str | None, failure: str) -> int:
+    design = design_beam(scenario.rig, scenario.setup)
+    run = bag_to_run(bag, scenario, design, estimator, DEFAULT_NAMESPACE, failure)
+    print_scenario(scenario, [run], [beam_metrics(run)], stability_warnings(design, scenario.amplifier))
+    if plot:
+        from .plots import plot_beam_runs
+        plot_beam_runs([(scenario, [run])], plot)
+    return len(run.time)
+
+
+def report_bearing(bag: Path, scenario, plot: str | None, failure: str) -> int:
+    from .bearing_report import metrics_of, print_metrics
+    runs = bag_to_axis_runs(bag, scenario, DEFAULT_NAMESPACE, failure)
+    print_metrics(scenario, [metrics_of(scenario, i, r) for i, r in enumerate(runs)], "node graph, from the bag")
+    if plot:
+        from .bearing_plots import plot_runs
+        plot_runs(scenario, runs, Path(plot))
+    return len(runs[0].time)
+
+
+def recorded_configuration(bag: Path) -> tuple[dict[str, str], dict[str, bytes]]:
+    """(custom data of the bag's last rosbag2 metadata record, {file name: bytes} of the
+    configuration attachments)."""
+    with open(bag, "rb") as f:
+        reader = make_reader(f)
+        files = {a.name[len(CONFIG_PREFIX):]: bytes(a.data) for a in reader.iter_attachments()
+                 if a.name.startswith(CONFIG_PREFIX)}
+        f.seek(0)
+        records = [m for m in make_reader(f).iter_metadata() if m.name == "rosbag2"]
+    custom = {}
+    if records:
+        custom = (yaml.safe_load(records[-1].metadata.get("serialized_metadata", "")) or {}).get("custom_data") or {}
+    return custom, files
+
+
+def restore_scenario(bag: Path, into: Path) -> Path:
+    """Write the bag's configuration files into the directory `into`, the scenario with its
+    rig and setups paths pointing at the files beside it, and return the scenario's path."""
+    custom, files = recorded_configuration(bag)
+    name = Path(custom.get("scenario", "")).name
+    if not name or name not in files:
+        raise ConfigError(str(bag), "attachments", "the bag carries no run configuration (recorded by amb-hil "
+                                                   "run or sim --out, it would hold config/<scenario>.yaml)")
+    for file_name, data in files.items():
+        (into / file_name).write_bytes(data)
+    doc = yaml.safe_load(files[name])
+
+    def beside(path: str) -> str:
+        local = into / Path(path).name
+        if not local.is_file():
+            raise ConfigError(str(bag), f"attachments: {Path(path).name}", f"the scenario names {path}, "
+                                                                           "which the bag does not carry")
+        return str(local)
+    for key in ("rig", "setups"):
+        if key in doc:
+            doc[key] = beside(doc[key])
+    for axis in (doc.get("axes") or {}).values():
+        if isinstance(axis, dict) and "rig" in axis:
+            axis["rig"] = beside(axis["rig"])
+    scenario_file = into / name
+    scenario_file.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return scenario_file
+
+
+def recorded_estimator(bag: Path) -> str:
+    """The estimator named by the bag's first state estimate."""
+    topic = full_name(DEFAULT_NAMESPACE, ESTIMATE_TOPIC[0])
+    with open(bag, "rb") as f:
+        for _, _, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=[topic]):
+            return msg.estimator
+    raise ConfigError(str(bag), topic, "no state estimate recorded, so no estimator to report on")
+
+
+def main(args) -> int:
+    """`amb-hil report BAG [--plot PNG]`."""
+    bag = Path(args.bag)
+    if not bag.is_file():
+        raise ConfigError(str(bag), "BAG", "no such file")
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            scenario_file = restore_scenario(bag, Path(tmp))
+            estimator = recorded_estimator(bag) if profile_class(scenario_file).uses_estimator else None
+        except BAG_READ_ERRORS as exc:
+            raise ConfigError(str(bag), "BAG", f"not a readable MCAP file ({exc})") from None
+        return report_bag(bag, scenario_file, estimator, args.plot)
