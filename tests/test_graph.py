@@ -369,3 +369,27 @@ def test_report_refuses_a_bag_without_a_run_configuration_with_one_line(tmp_path
         assert proc.returncode == 2, proc
         lines = proc.stderr.strip().splitlines()
         assert len(lines) == 1 and str(path) in lines[0] and reason in lines[0], proc.stderr
+
+
+def test_replaying_the_recorded_estimator_on_a_lockstep_bag_gives_its_estimates(voltage_run):
+    """The replay runs the estimator offline on the recorded measurements and commands; on a
+    lockstep run those are exactly what the estimator node had, so replaying the recorded
+    estimator reproduces the recorded estimates (to the graph's 1e-9 against the offline run)."""
+    from amb_core.beam.estimation import replay_estimator
+    from helpers import amb_hil
+    scenario_file, bag = voltage_run
+    scenario = load_beam_scenario(scenario_file)
+    design = design_beam(scenario.rig, scenario.setup)
+    run = bag_to_run(bag, scenario, design, "ekf_saturation")
+    replayed = replay_estimator("ekf_saturation", design, scenario.amplifier, run.measurement, run.command)
+    scale = np.abs(run.estimate).max(axis=0)
+    assert np.all(np.abs(replayed - run.estimate) <= 1e-9 * scale)
+    proc = amb_hil("replay", bag, "--estimator", "ekf_saturation", "--estimator", "steady_state")
+    assert proc.returncode == 0, proc.stderr
+    rows = {line.split("  ")[0].strip(): line.split()[-4:] for line in proc.stdout.splitlines()
+            if line.startswith(("ekf_saturation", "steady_state"))}
+    assert set(rows) == {"ekf_saturation", "ekf_saturation (replay)", "steady_state (replay)"}
+    assert rows["ekf_saturation (replay)"] == rows["ekf_saturation"] != rows["steady_state (replay)"]
+    bad = amb_hil("replay", bag, "--estimator", "nonsense")
+    lines = bad.stderr.strip().splitlines()
+    assert bad.returncode == 2 and len(lines) == 1 and "--estimator" in lines[0] and "nonsense" in lines[0], bad.stderr

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import sys
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import yaml
@@ -135,9 +136,10 @@ def recorded_estimator(bag: Path) -> str:
     raise ConfigError(str(bag), topic, "no state estimate recorded, so no estimator to report on")
 
 
-def main(args) -> int:
-    """`amb-hil report BAG [--plot PNG]`."""
-    bag = Path(args.bag)
+@contextmanager
+def restored_run(bag: Path):
+    """(scenario file restored from the bag in a temporary directory, the recorded estimator or
+    None for a scenario without an estimator node), for the block; bad input is a ConfigError."""
     if not bag.is_file():
         raise ConfigError(str(bag), "BAG", "no such file")
     with tempfile.TemporaryDirectory() as tmp:
@@ -146,4 +148,11 @@ def main(args) -> int:
             estimator = recorded_estimator(bag) if profile_class(scenario_file).uses_estimator else None
         except BAG_READ_ERRORS as exc:
             raise ConfigError(str(bag), "BAG", f"not a readable MCAP file ({exc})") from None
+        yield scenario_file, estimator
+
+
+def main(args) -> int:
+    """`amb-hil report BAG [--plot PNG]`."""
+    bag = Path(args.bag)
+    with restored_run(bag) as (scenario_file, estimator):
         return report_bag(bag, scenario_file, estimator, args.plot)

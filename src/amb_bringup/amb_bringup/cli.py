@@ -49,6 +49,11 @@ def cmd_report(args) -> int:
     return bag_report.main(args)
 
 
+def cmd_replay(args) -> int:
+    from . import bag_replay
+    return bag_replay.main(args)
+
+
 def cmd_params(args) -> int:
     from . import graph_run
     return graph_run.params_main(args)
@@ -131,6 +136,13 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("bag", help="an .mcap written by `run`, `demo` or `sim --out`")
     rp.add_argument("--plot", help="write a PNG of the recorded run")
     rp.set_defaults(func=cmd_report)
+
+    rr = sub.add_parser("replay", help="other estimators on a recorded beam run, offline (its measurements and "
+                                       "commands): estimation errors beside the recorded estimator's")
+    rr.add_argument("bag", help="an .mcap of a beam scenario written by `run`, `demo` or `sim --out`")
+    rr.add_argument("--estimator", action="append", required=True, metavar="NAME",
+                    help="estimator to replay (repeatable; the recorded one too, to check the replay)")
+    rr.set_defaults(func=cmd_replay)
 
     q = sub.add_parser("params", help="write the ROS 2 parameters file of a scenario's nodes (for ros2 run)")
     add_graph_options(q)

@@ -29,7 +29,8 @@ from ..estimators.kalman import measurement_correction, prediction_results
 from ..small_linalg import congruence
 from .design import BeamDesign
 from .flux_observer import flux_observer_of
-from .linear import DESIGN_COORDINATES, amplifier_of, command_offset, flux_to_current_coordinates, flux_to_current_transform
+from .linear import (DESIGN_COORDINATES, amplifier_of, command_offset, flux_to_current_coordinates, flux_to_current_transform,
+                     operating_command)
 from .models import (AngleStateModel, FluxStateModel, angle_state_currents, angle_state_derivative,
                      angle_state_jacobians, angle_state_output_with_jacobian, flux_state_derivative_with_coils,
                      flux_state_held_input, flux_state_jacobians, flux_state_output_with_jacobian)
@@ -192,3 +193,24 @@ class BeamEstimator:
     def skip(self) -> None:
         """Instead of `correct`: this sample has no measurement (see the filters' `skip`)."""
         self.filter.skip()
+
+
+def replay_estimator(name: str, design: BeamDesign, amplifier: AmplifierMode, measurements, commands) -> np.ndarray:
+    """The estimates (design coordinates, one row per sample) that estimator `name` makes of a
+    recorded run, offline, as the offline loop and a lockstep graph run it: the measurement of
+    sample k (rows of `measurements`, as BeamEstimator takes them) after a prediction with the
+    command held over the sample before, commands[k-1] (rows: the command answering each
+    sample). A sample without a command (NaN row: a free-running one that got none) holds the
+    command before it, the bias command before the first, as a free-running plant holds the
+    newest. Free-running, the plant may have applied an older command than the one answering
+    the sample before (a late one) or the safe one: the replay assumes it did not."""
+    measurements = np.asarray(measurements, dtype=float)
+    estimator = BeamEstimator(name, design, amplifier, measurements[0])
+    held = np.asarray(operating_command(design.rig, amplifier), dtype=float)
+    out = np.full((len(measurements), design.model.A.shape[0]), np.nan)
+    for k, y in enumerate(measurements):
+        if k:
+            u = np.asarray(commands[k - 1], dtype=float)
+            held = u if np.all(np.isfinite(u)) else held
+        out[k] = estimator.step(y, held).state
+    return out

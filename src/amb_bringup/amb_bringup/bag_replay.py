@@ -1,0 +1,50 @@
+"""`amb-hil replay BAG --estimator NAME ...`: other estimators on a recorded beam run, offline.
+Each one gets the recorded measurements and commands (amb_core.beam.estimation.replay_estimator),
+so the question "what would this estimator have made of that run?" needs neither the plant nor a
+graph; with the plant's ground truth in the bag (a simulated run) their estimation errors print
+beside the recorded estimator's. The commands are the recorded ones: the loop is not closed
+over the replayed estimate."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from amb_core.beam.design import design_beam
+from amb_core.beam.estimation import replay_estimator
+from amb_core.beam.metrics import beam_metrics
+from amb_core.beam.scenario import load_beam_scenario
+from amb_core.config import ConfigError
+
+from .bag_report import BAG_READ_ERRORS, restored_run
+from .bag_runs import bag_to_run, last_diagnostics
+from .tables import format_table
+
+
+def main(args) -> int:
+    bag = Path(args.bag)
+    with restored_run(bag) as (scenario_file, recorded):
+        if recorded is None:
+            raise ConfigError(str(bag), "BAG", "a bearing run: its controllers observe what they need themselves, "
+                                               "there is no estimator to replay")
+        scenario = load_beam_scenario(scenario_file)
+        for name in args.estimator:
+            scenario.require_estimator(name, "--estimator")
+        design = design_beam(scenario.rig, scenario.setup)
+        try:
+            run = bag_to_run(bag, scenario, design, recorded)
+            free_running = last_diagnostics(bag, "plant_sim").get("mode") == "free_running"
+        except BAG_READ_ERRORS as exc:
+            raise ConfigError(str(bag), "BAG", f"cannot read the run back ({exc})") from None
+    runs = [run] + [dataclasses.replace(run, estimator=f"{name} (replay)",
+                                        estimate=replay_estimator(name, design, scenario.amplifier, run.measurement,
+                                                                  run.command))
+                    for name in args.estimator]
+    print(f"{scenario.name}: {len(run.time)} samples recorded with {recorded}; the others replayed on its "
+          f"measurements and commands")
+    if free_running:
+        print("free-running run: the replay assumes each command was applied over the sample after the one it "
+              "answers (the plant applied the newest it had, sometimes older or the safe command)")
+    rows = [[r.estimator, *beam_metrics(r).rms_estimation_error] for r in runs]
+    print(format_table(["estimator"] + [f"rms err {n}" for n in design.model.state_names], rows,
+                       "estimation error against the true state"))
+    return 0
