@@ -393,3 +393,18 @@ def test_replaying_the_recorded_estimator_on_a_lockstep_bag_gives_its_estimates(
     bad = amb_hil("replay", bag, "--estimator", "nonsense")
     lines = bad.stderr.strip().splitlines()
     assert bad.returncode == 2 and len(lines) == 1 and "--estimator" in lines[0] and "nonsense" in lines[0], bad.stderr
+
+
+def test_demo_command_runs_the_lift_up_as_a_graph_and_writes_its_bag_and_plot(tmp_path):
+    """The README's first command: paper 000's lift-up of configuration (b) with the saturation
+    EKF, which the paper shows holding the beam."""
+    from amb_bringup.cli import DEMO_SCENARIO
+    from amb_bringup.cli_paths import scenario_file
+    from helpers import amb_hil
+    bag, plot = tmp_path / "demo.mcap", tmp_path / "demo.png"
+    proc = amb_hil("demo", "--out", bag, "--plot", plot, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    steps = load_beam_scenario(scenario_file(DEMO_SCENARIO)).steps
+    assert f"bag: {bag} ({steps + 1} samples)" in proc.stdout
+    assert "UNSTABLE" not in proc.stdout and "FAILED" not in proc.stdout
+    assert plot.stat().st_size > 10_000

@@ -33,10 +33,11 @@ def cmd_compare(args) -> int:
 
 def cmd_demo(args) -> int:
     from . import graph_run
-    args.scenario = str(scenario_file(DEMO_SCENARIO))
-    args.plot = args.plot or str(Path("runs") / "demo.png")
-    args.out = args.out or str(Path("runs") / "demo.mcap")
-    return graph_run.main(args)
+    # the demo is a `run` with its options given: every other option of `run` keeps its default
+    run_args = build_parser().parse_args(["run", str(scenario_file(DEMO_SCENARIO)), "--estimator", "ekf_saturation",
+                                          "--out", args.out or str(Path("runs") / "demo.mcap"),
+                                          "--plot", args.plot or str(Path("runs") / "demo.png")])
+    return graph_run.main(run_args)
 
 
 def cmd_run(args) -> int:
@@ -153,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "metrics table, runs/demo.mcap, runs/demo.png")
     m.add_argument("--plot", help="PNG path (default runs/demo.png)")
     m.add_argument("--out", help="bag path (default runs/demo.mcap)")
-    m.set_defaults(func=cmd_demo, estimator="ekf_saturation", free_running=None, realtime_priority=0, tick_spin=0.0)
+    m.set_defaults(func=cmd_demo)
 
     r = sub.add_parser("reproduce", help="print our figures beside the papers' (paper 000 Table 2 and lift-up minima, paper 002 Tables I and II)")
     r.add_argument("--json", action="store_true")
