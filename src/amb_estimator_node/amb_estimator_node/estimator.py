@@ -15,9 +15,9 @@ command, or one that came too late in free-running, never replaces a newer one).
 Malformed messages (wrong length, NaN/Inf, a step from the past that was never estimated) are
 rejected and counted on /diagnostics; they never reach the filter.
 
-Parameters (besides those of every graph node, amb_ros.graph_node): estimator (steady_state |
-ekf_saturation | ekf_classical, and flux_observer for a flux-control setup; any the scenario
-lists), mode (lockstep | free_running).
+Parameters (besides those of every graph node, amb_ros.graph_node, `mode` among them): estimator
+(steady_state | ekf_saturation | ekf_classical, and flux_observer for a flux-control setup; any
+the scenario lists).
 """
 from __future__ import annotations
 
