@@ -384,8 +384,10 @@ def test_replaying_the_recorded_estimator_on_a_lockstep_bag_gives_its_estimates(
     replayed = replay_estimator("ekf_saturation", design, scenario.amplifier, run.measurement, run.command)
     scale = np.abs(run.estimate).max(axis=0)
     assert np.all(np.abs(replayed - run.estimate) <= 1e-9 * scale)
-    proc = amb_hil("replay", bag, "--estimator", "ekf_saturation", "--estimator", "steady_state")
+    plot = bag.with_name("replay.png")
+    proc = amb_hil("replay", bag, "--estimator", "ekf_saturation", "--estimator", "steady_state", "--plot", plot)
     assert proc.returncode == 0, proc.stderr
+    assert plot.stat().st_size > 10_000
     rows = {line.split("  ")[0].strip(): line.split()[-4:] for line in proc.stdout.splitlines()
             if line.startswith(("ekf_saturation", "steady_state"))}
     assert set(rows) == {"ekf_saturation", "ekf_saturation (replay)", "steady_state (replay)"}

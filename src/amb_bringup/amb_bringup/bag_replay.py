@@ -47,4 +47,8 @@ def main(args) -> int:
     rows = [[r.estimator, *beam_metrics(r).rms_estimation_error] for r in runs]
     print(format_table(["estimator"] + [f"rms err {n}" for n in design.model.state_names], rows,
                        "estimation error against the true state"))
+    if args.plot:
+        from .plots import plot_estimation_errors
+        plot_estimation_errors(runs, args.plot)
+        print(f"\nplot written to {args.plot}")
     return 0

@@ -143,6 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("bag", help="an .mcap of a beam scenario written by `run`, `demo` or `sim --out`")
     rr.add_argument("--estimator", action="append", required=True, metavar="NAME",
                     help="estimator to replay (repeatable; the recorded one too, to check the replay)")
+    rr.add_argument("--plot", help="write a PNG of every estimator's error against the true state over time")
     rr.set_defaults(func=cmd_replay)
 
     q = sub.add_parser("params", help="write the ROS 2 parameters file of a scenario's nodes (for ros2 run)")

@@ -33,3 +33,21 @@ def plot_beam_runs(scenario_runs, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_estimation_errors(runs, path: str) -> None:
+    """One panel per design state: each run's estimate minus the true state over time (runs of
+    one recording with different estimators, amb_bringup.bag_replay)."""
+    names = runs[0].design.model.state_names
+    fig, axes = plt.subplots(len(names), 1, figsize=(8.0, 2.0 * len(names)), sharex=True, squeeze=False)
+    for i, (ax, name) in enumerate(zip(axes[:, 0], names)):
+        for run in runs:
+            ax.plot(run.time * 1e3, run.estimate[:, i] - run.true_design_state[:, i], lw=0.7, label=run.estimator)
+        ax.set_ylabel(f"error {name}")
+        ax.grid(True, lw=0.3)
+    axes[0, 0].set_title(f"{runs[0].scenario.name}: estimate minus true state")
+    axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel("time [ms]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
