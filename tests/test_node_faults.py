@@ -212,7 +212,8 @@ def test_plant_watchdog_republishes_a_stalled_sample_then_gives_up(ros_node):
 def test_free_running_plant_applies_the_safe_command_once_the_newest_command_is_too_old(ros_node, tmp_path):
     """A controller that stops answering (stalled, or fallen behind) must not steer the plant with
     its last command for ever: max_command_age samples after the last answered one, the ticks
-    apply the safe command (the bias voltages), as the reported coil voltages show."""
+    apply the safe command (the bias voltages), as the reported coil voltages show. At 50 Hz an
+    answer of this test would have to be 60 ms late to move the switch."""
     from amb_bringup.graph_run import PLANT
     from helpers import short_scenario
     scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.0008, step_time=0.0004, measurement_noise=False)
@@ -222,7 +223,7 @@ def test_free_running_plant_applies_the_safe_command_once_the_newest_command_is_
     command = [0.5 * v for v in safe]
     ns = f"/amb_fault_{os.getpid()}_s"
     proc = subprocess.Popen([str(PLANT.path), "--ros-args", "-p", f"scenario:={scenario_file}", "-p", f"topic_namespace:={ns}",
-                             "-p", "mode:=free_running", "-p", "rate_hz:=100.0", "-p", f"max_command_age:={age}"],
+                             "-p", "mode:=free_running", "-p", "rate_hz:=50.0", "-p", f"max_command_age:={age}"],
                             env=dict(os.environ))
     try:
         voltages, diag = {}, {}
