@@ -49,6 +49,21 @@ def test_five_axis_graph_equals_the_offline_run_of_every_axis(rotor_run):
             assert np.all(np.abs(a - b) <= 1e-9 * scale), (g.key, field)
 
 
+def test_plant_reports_converter_limits_and_stops_as_the_recorded_run_shows(rotor_run):
+    from amb_bringup.bag_runs import last_diagnostics
+    scenario_file, bag = rotor_run
+    scenario = load_bearing_scenario(scenario_file)
+    runs = bag_to_axis_runs(bag, scenario)
+    limited = np.zeros(len(runs[0].time), dtype=bool)
+    on_stop = np.zeros_like(limited)
+    for entry, run in zip(scenario.axes, runs):
+        limited |= np.abs(run.voltage) >= entry.axis.converter.voltage_limit * (1 - 1e-9)
+        on_stop |= np.abs(run.true_state[:, 0]) >= entry.axis.drive.touchdown_clearance * (1 - 1e-9)
+    plant = last_diagnostics(bag, "plant_sim")
+    assert int(plant["samples at the voltage limit"]) == int(limited.sum())
+    assert int(plant["samples on a touchdown stop"]) == int(on_stop.sum())
+
+
 def test_every_sample_of_every_topic_is_in_the_bag_and_decodes(rotor_run):
     scenario_file, bag = rotor_run
     steps = load_bearing_scenario(scenario_file).steps

@@ -108,3 +108,22 @@ def test_sensor_noise_is_the_seeded_sequence_of_one_draw_per_sample():
         r = sensors.read(truth)
         assert (r.theta, *r.currents) == (1e-3 + n[0], 2.0 + n[1], 1.5 + n[2]), k
         assert (r.flux_densities, r.voltages) == (truth.flux_densities, truth.voltages)
+
+
+def test_saturation_monitor_counts_the_samples_beam_metrics_finds():
+    """Per sample: the iron counts as saturated from the flux density where the BH curve's
+    differential mu_r first drops below 100, the amplifier as limited from the knee of eq. (11),
+    the beam as landed from its touchdown angle; one count per sample whichever coil it is."""
+    from amb_core.amplifier import SATURATED_SLOPE
+    from amb_core.beam.metrics import SaturationMonitor
+    from amb_core.bh_curve import MU0
+    rig = load_beam_scenario(SCENARIOS / "beam_voltage.yaml").rig
+    # from the BH table itself: the first segment whose slope b is below 100 mu0
+    b_deep = next(s.b_start for s in rig.bh.segments if s.b < 100 * MU0)
+    knee = (1 - SATURATED_SLOPE) * rig.dc_link_voltage
+    m = SaturationMonitor(rig)
+    m.update(0.0, (0.99 * b_deep, 0.5), (0.0, 0.99 * knee))                  # nothing
+    m.update(0.0, (0.5, -b_deep), (-knee, knee))                              # iron (coil 2), voltage (both)
+    m.update(-rig.touchdown_angle, (1.01 * b_deep, 1.01 * b_deep), (0.0, 0.0))  # iron, on the stop
+    assert m.counts() == {"samples iron saturated": 2, "samples at the voltage limit": 1,
+                          "samples on a touchdown stop": 1}

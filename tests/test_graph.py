@@ -410,3 +410,19 @@ def test_demo_command_runs_the_lift_up_as_a_graph_and_writes_its_bag_and_plot(tm
     assert f"bag: {bag} ({steps + 1} samples)" in proc.stdout
     assert "UNSTABLE" not in proc.stdout and "FAILED" not in proc.stdout
     assert plot.stat().st_size > 10_000
+
+
+def test_plant_reports_the_saturation_the_recorded_run_shows(voltage_run):
+    """The plant's live counts on /diagnostics against the whole-run figures of the bag: the
+    lift-up from 0.95 theta_0 drives this run's iron into saturation and a coil to its limit."""
+    from amb_core.beam.metrics import beam_metrics
+    scenario_file, bag = voltage_run
+    scenario = load_beam_scenario(scenario_file)
+    run = bag_to_run(bag, scenario, design_beam(scenario.rig, scenario.setup), "ekf_saturation")
+    metrics = beam_metrics(run)
+    per_ms = 1e-3 / scenario.setup.sample_time
+    plant = last_diagnostics(bag, "plant_sim")
+    assert int(plant["samples iron saturated"]) == round(metrics.iron_saturated_ms * per_ms) > 0
+    assert int(plant["samples at the voltage limit"]) == round(metrics.voltage_limited_ms * per_ms)
+    on_stop = np.abs(run.true_state[:, 0]) >= scenario.rig.touchdown_angle * (1 - 1e-9)
+    assert int(plant["samples on a touchdown stop"]) == int(on_stop.sum())

@@ -89,3 +89,14 @@ def test_shaft_stops_at_the_retainer_clearance():
     run(plant, 2000)
     assert plant.true_state()[0] == pytest.approx(HB.drive.touchdown_clearance)
     assert plant.true_state()[1] == 0.0
+
+
+def test_axis_limit_monitor_counts_samples_at_the_converter_limit_or_on_the_stop():
+    from amb_core.hybrid.metrics import AxisLimitMonitor
+    from amb_core.hybrid.plant import AxisSample
+    u_max, x_max = HB.converter.voltage_limit, HB.drive.touchdown_clearance
+    m = AxisLimitMonitor([HB, HB])
+    m.update([AxisSample(0.0, 0.0, 0.0, 0.99 * u_max), AxisSample(0.99 * x_max, 0.0, 0.0, 0.0)])   # nothing
+    m.update([AxisSample(0.0, 0.0, 0.0, -u_max), AxisSample(-x_max, 0.0, 0.0, u_max)])  # both, once each
+    m.update([AxisSample(x_max, 0.0, 0.0, 0.0), AxisSample(0.0, 0.0, 0.0, 0.0)])           # stop
+    assert m.counts() == {"samples at the voltage limit": 1, "samples on a touchdown stop": 2}

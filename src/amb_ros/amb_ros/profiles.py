@@ -8,9 +8,11 @@ from __future__ import annotations
 from amb_core.beam.closed_loop import make_sensors
 from amb_core.beam.design import design_beam
 from amb_core.beam.linear import operating_command
+from amb_core.beam.metrics import SaturationMonitor
 from amb_core.beam.plant import BeamPlant
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import load_yaml
+from amb_core.hybrid.metrics import AxisLimitMonitor
 from amb_core.hybrid.rotor import DecoupledRotor
 from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_interfaces import msg as amb_msg
@@ -52,6 +54,7 @@ class BeamSimulation:
         self.plant.reset(sc.initial_angle)
         self.sensors = make_sensors(profile.design, sc)
         self.store: dict = {}        # one message object per topic, filled anew each sample
+        self.monitor = SaturationMonitor(sc.rig)
 
     def step(self, u) -> None:
         self.plant.step(u)
@@ -59,8 +62,14 @@ class BeamSimulation:
     def messages(self, k: int, clock: bool):
         """The messages of sample k; the objects of sample k-1, filled anew (publish the ones of
         a sample before asking for the next)."""
-        reading = self.sensors.read(self.plant.sample())
+        sample = self.plant.sample()
+        reading = self.sensors.read(sample)
+        self.monitor.update(sample.theta, reading.flux_densities, reading.voltages)
         return beam_messages.sensor_messages(k, self.dt, self.plant.true_state(), reading, clock, self.store)
+
+    def diagnostic_counts(self) -> dict[str, int]:
+        """Of the samples so far: iron saturated, at the voltage limit, on a stop (SaturationMonitor)."""
+        return self.monitor.counts()
 
 
 class BearingProfile:
@@ -89,14 +98,21 @@ class BearingSimulation:
         self.rotor = DecoupledRotor(profile.scenario)
         self.state_names = list(self.rotor.state_names)
         self.store: dict = {}
+        self.monitor = AxisLimitMonitor([entry.axis for entry in profile.scenario.axes])
 
     def step(self, u) -> None:
         self.rotor.step(u)
 
     def messages(self, k: int, clock: bool):
         """As BeamSimulation.messages."""
+        samples = self.rotor.samples_now()
+        self.monitor.update(samples)
         return bearing_messages.sensor_messages(k, self.dt, self.state_names, self.rotor.true_state(),
-                                                self.rotor.readings(), clock, self.store)
+                                                self.rotor.readings(samples), clock, self.store)
+
+    def diagnostic_counts(self) -> dict[str, int]:
+        """Of the samples so far: a converter at its limit, a rotor on its stop (AxisLimitMonitor)."""
+        return self.monitor.counts()
 
 
 def profile_class(path) -> type[BeamProfile] | type[BearingProfile]:

@@ -13,6 +13,34 @@ from .closed_loop import BeamRun
 DEEP_SATURATION_MU_R = 100.0   # iron counts as saturated where its differential mu_r = b_k/mu0 is below this
 
 
+def saturation_limits(rig) -> tuple[float, float, float]:
+    """(|B| [T] from which the iron counts as deeply saturated: the start of the first BH
+    segment with differential mu_r below DEEP_SATURATION_MU_R, inf if none; |u| [V] from which
+    the amplifier is at its voltage limit, the knee of eq. (11); |theta| [rad] of the beam on a
+    touchdown stop)."""
+    deep = [s.b_start for s in rig.bh.segments if s.b < DEEP_SATURATION_MU_R * MU0]
+    return (deep[0] if deep else np.inf), (1.0 - SATURATED_SLOPE) * rig.dc_link_voltage, rig.touchdown_angle * (1 - 1e-9)
+
+
+class SaturationMonitor:
+    """Counts sample by sample what beam_metrics finds in a whole run (the same limits): samples
+    with a coil's iron deeply saturated, with a coil at the amplifier's voltage limit, and with
+    the beam on a touchdown stop; for a plant or driver to report while it runs."""
+
+    def __init__(self, rig):
+        self.b_limit, self.u_limit, self.touchdown = saturation_limits(rig)
+        self.iron_saturated = self.voltage_limited = self.on_touchdown = 0
+
+    def update(self, theta: float, flux_densities, voltages) -> None:
+        self.iron_saturated += max(abs(b) for b in flux_densities) >= self.b_limit
+        self.voltage_limited += max(abs(u) for u in voltages) >= self.u_limit
+        self.on_touchdown += abs(theta) >= self.touchdown
+
+    def counts(self) -> dict[str, int]:
+        return {"samples iron saturated": self.iron_saturated, "samples at the voltage limit": self.voltage_limited,
+                "samples on a touchdown stop": self.on_touchdown}
+
+
 @dataclass(frozen=True)
 class BeamMetrics:
     estimator: str
@@ -54,11 +82,11 @@ def beam_metrics(run: BeamRun) -> BeamMetrics:
         settling = settling_time(t[w], theta[w], final, SETTLING_BAND * abs(size))
         final_error = (final - first.angle) * 1e3
 
-    deep = [s.b_start for s in sc.rig.bh.segments if s.b < DEEP_SATURATION_MU_R * MU0]
-    saturated = np.any(np.abs(run.flux_density) >= (deep[0] if deep else np.inf), axis=1)
-    limited = np.any(np.abs(run.voltage) >= (1.0 - SATURATED_SLOPE) * sc.rig.dc_link_voltage, axis=1)
+    b_limit, u_limit, touchdown = saturation_limits(sc.rig)
+    saturated = np.any(np.abs(run.flux_density) >= b_limit, axis=1)
+    limited = np.any(np.abs(run.voltage) >= u_limit, axis=1)
     err = run.estimate - run.true_design_state
-    on_stop = np.abs(tail(theta)) >= sc.rig.touchdown_angle * (1 - 1e-9)
+    on_stop = np.abs(tail(theta)) >= touchdown
     stable = completed and not on_stop.any() and bool(np.all(np.abs(tail(theta) - run.reference[-1])
                                                              < 0.25 * sc.rig.touchdown_angle))
     return BeamMetrics(

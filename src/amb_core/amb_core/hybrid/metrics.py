@@ -16,6 +16,26 @@ from .scenario import AxisTest
 HIGH_FREQUENCY_HZ = 1000.0
 
 
+class AxisLimitMonitor:
+    """Counts sample by sample, over the axes of a rotor: samples in which a converter's mean
+    voltage over the sample was at its limit (the whole sample limited), and samples in which a
+    rotor sat at its touchdown clearance; for a plant or driver to report while it runs."""
+
+    def __init__(self, axes):
+        margin = 1 - 1e-9
+        self.limits = [(a.converter.voltage_limit * margin, a.drive.touchdown_clearance * margin) for a in axes]
+        self.voltage_limited = self.on_touchdown = 0
+
+    def update(self, samples) -> None:
+        """One sample of every axis (AxisSample, without sensor noise)."""
+        pairs = list(zip(samples, self.limits))
+        self.voltage_limited += any(abs(s.voltage) >= u for s, (u, _) in pairs)
+        self.on_touchdown += any(abs(s.position) >= x for s, (_, x) in pairs)
+
+    def counts(self) -> dict[str, int]:
+        return {"samples at the voltage limit": self.voltage_limited, "samples on a touchdown stop": self.on_touchdown}
+
+
 @dataclass(frozen=True)
 class AxisMetrics:
     axis: str

@@ -31,9 +31,11 @@ class DecoupledRotor:
         """What each axis's sensors would read now without noise."""
         return [p.sample() for p in self.plants]
 
-    def readings(self) -> list[AxisSample]:
-        """What the sensors report now, one per axis (draws each axis's noise of this sample)."""
-        return [s.read(p.sample()) for p, s in zip(self.plants, self.sensors)]
+    def readings(self, samples: list[AxisSample] | None = None) -> list[AxisSample]:
+        """What the sensors report now, one per axis (draws each axis's noise of this sample);
+        `samples`: samples_now(), if the caller has them already."""
+        samples = self.samples_now() if samples is None else samples
+        return [s.read(x) for x, s in zip(samples, self.sensors)]
 
     def true_state(self) -> list[float]:
         return [v for p in self.plants for v in p.true_state()]
