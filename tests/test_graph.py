@@ -249,6 +249,8 @@ def test_free_running_run_reports_loop_timing_on_diagnostics(tmp_path):
     assert f"ticks {ticks}: on time {last['on_time']} " in proc.stdout
     skipped = last_diagnostics(bag, "estimator").get("skipped samples", "0")
     assert f"samples the estimator skipped to catch up: {skipped}" in proc.stdout
+    stale = last_diagnostics(bag, "controller").get("safe commands (stale input)", "0")
+    assert f"safe commands the controller sent for want of input: {stale}" in proc.stdout
     # the trace: one tick mark per tick, each after the publish of the sample before it; the
     # commands it finds after their next tick are ticks the plant counted late (or missing)
     traces = load_traces(tmp_path / "trace")

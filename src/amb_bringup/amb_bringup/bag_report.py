@@ -38,10 +38,11 @@ def print_loop_timing(bag: Path, has_estimator: bool) -> None:
         if plant.get("mode") != "free_running":
             return
         estimator = last_diagnostics(bag, "estimator") if has_estimator else None
+        controller = last_diagnostics(bag, "controller")
     except BAG_READ_ERRORS as exc:
         print(f"amb-hil: cannot read the loop timing back from {bag}: {exc}", file=sys.stderr)
         return
-    print(format_loop_timing(plant, estimator) + "\n")
+    print(format_loop_timing(plant, estimator, controller) + "\n")
 
 
 def report_bag(bag: Path, scenario_file: Path, estimator: str | None, plot: str | None, failure: str = "") -> int:

@@ -15,9 +15,11 @@ def number(value) -> str:
         return "-"
 
 
-def format_loop_timing(plant: dict[str, str], estimator: dict[str, str] | None = None) -> str:
+def format_loop_timing(plant: dict[str, str], estimator: dict[str, str] | None = None,
+                       controller: dict[str, str] | None = None) -> str:
     """The plant's last diagnostics of a free-running run as a few lines ('' without them), with
-    the samples the estimator skipped (its last diagnostics; None: the graph has no estimator)."""
+    the samples the estimator skipped and the safe commands the controller sent for want of
+    input (their last diagnostics; None: no such node)."""
     if "ticks" not in plant:
         return ""
     def row(label: str, key: str) -> str:
@@ -32,6 +34,9 @@ def format_loop_timing(plant: dict[str, str], estimator: dict[str, str] | None =
              row("sensors to command latency", "latency")]
     if estimator is not None:
         lines.append(f"  samples the estimator skipped to catch up: {estimator.get('skipped samples', '0')}")
+    if controller is not None:
+        lines.append(f"  safe commands the controller sent for want of input: "
+                     f"{controller.get('safe commands (stale input)', '0')}")
     if plant.get("safe_command_ticks", "0") not in ("0", "-"):
         lines.append(f"  warning: {plant['safe_command_ticks']} ticks found only commands more than "
                      f"{plant.get('max_command_age', '?')} samples old and applied the safe command instead")
