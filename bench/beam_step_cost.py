@@ -1,7 +1,7 @@
 """Cost of one sample of each part of the offline beam loop, and the loop's real-time factor.
 
 Prints medians over repeated batches (microseconds per call) for the plant of every amplifier
-mode, every estimator of every configuration (and its two halves: the estimator node predicts
+mode (and the saturation count plant_sim adds per sample), every estimator of every configuration (and its two halves: the estimator node predicts
 while the plant integrates, so only the correction lies on the graph's critical path; the
 correction is timed as the node runs it, each call right after an untimed prediction), the LQ
 controller, and a whole closed-loop run
@@ -27,6 +27,7 @@ from amb_core.beam.closed_loop import make_controller, run_beam
 from amb_core.beam.design import design_beam, load_setup
 from amb_core.beam.estimation import BeamEstimator, estimators_for
 from amb_core.beam.linear import operating_command
+from amb_core.beam.metrics import SaturationMonitor
 from amb_core.beam.plant import BeamPlant
 from amb_core.beam.rig import load_beam_rig
 from amb_core.beam.scenario import load_beam_scenario
@@ -76,6 +77,9 @@ def main() -> int:
         plant.reset(0.0)
         u = operating_command(rig, mode)
         rows.append((f"plant, {mode.value} amplifier, {substeps} RK4 substeps", per_call_us(lambda: (plant.step(u), plant.sample()))))
+    sample, monitor = plant.sample(), SaturationMonitor(rig)
+    rows.append(("  saturation count of a sample (plant_sim, /diagnostics)",
+                 per_call_us(lambda: monitor.update(sample.theta, sample.flux_densities, sample.voltages))))
     for setup in ("current2", "current4", "voltage", "flux"):
         d = design_beam(rig, load_setup(SETUPS, setup))
         amp = AmplifierMode.IDEAL_CURRENT if setup == "current2" else (
