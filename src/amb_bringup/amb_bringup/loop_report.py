@@ -22,6 +22,7 @@ def format_loop_timing(plant: dict[str, str], estimator: dict[str, str] | None =
     input (their last diagnostics; None: no such node)."""
     if "ticks" not in plant:
         return ""
+
     def row(label: str, key: str) -> str:
         return (f"  {label + ' p50 / p99 / max [us]:':52s} {number(plant.get(key + '_p50_us'))} / "
                 f"{number(plant.get(key + '_p99_us'))} / {number(plant.get(key + '_max_us'))}")

@@ -21,9 +21,10 @@ the safe command instead (the bias operating point of the beam, 0 V for a bearin
 and counts it: a stalled or backlogged estimator or controller must not steer the plant with
 what it computed from measurements that old. The command is applied again as soon as a fresh
 one comes.
-Period, period error, sensor-to-command latency and the counts go to /diagnostics, in either mode
-also the samples so far with the iron saturated, a coil at the amplifier's voltage limit and the
-rotor or beam on a touchdown stop (amb_core.beam.metrics.SaturationMonitor, amb_core.hybrid.metrics.AxisLimitMonitor).
+Period, period error, sensor-to-command latency and the counts go to /diagnostics; in either
+mode also the samples so far with the iron saturated, a coil at the amplifier's voltage limit,
+the beam or rotor on a touchdown stop (amb_core.beam.metrics.SaturationMonitor,
+amb_core.hybrid.metrics.AxisLimitMonitor).
 
 Both modes report samples_per_s from the loop closing (sample 0 answered) to the last command.
 
