@@ -25,9 +25,9 @@ from amb_ros.topics import DEFAULT_NAMESPACE, ESTIMATE_TOPIC, full_name
 
 from .bag_runs import bag_to_axis_runs, bag_to_run, last_diagnostics
 from .loop_report import format_loop_timing
+from .safe_files import CONFIG_PREFIX, config_file_name, write_new_file
 from .sim_report import print_scenario, stability_warnings
 
-CONFIG_PREFIX = "config/"      # attachment names of the run's configuration files (run_config)
 BAG_READ_ERRORS = (ValueError, OSError, McapError)
 
 
@@ -86,11 +86,17 @@ def report_bearing(bag: Path, scenario, plot: str | None, failure: str) -> int:
 
 def recorded_configuration(bag: Path) -> tuple[dict[str, str], dict[str, bytes]]:
     """(custom data of the bag's last rosbag2 metadata record, {file name: bytes} of the
-    configuration attachments)."""
+    configuration attachments); every name checked (amb_bringup.safe_files.config_file_name)."""
     with open(bag, "rb") as f:
         reader = make_reader(f)
-        files = {a.name[len(CONFIG_PREFIX):]: bytes(a.data) for a in reader.iter_attachments()
-                 if a.name.startswith(CONFIG_PREFIX)}
+        files = {}
+        for attachment in reader.iter_attachments():
+            name = config_file_name(bag, attachment.name)
+            if name is None:
+                continue
+            if name in files:
+                raise ConfigError(str(bag), f"attachments: {attachment.name!r}", "refused: attached twice")
+            files[name] = bytes(attachment.data)
         f.seek(0)
         records = [m for m in make_reader(f).iter_metadata() if m.name == "rosbag2"]
     custom = {}
@@ -101,15 +107,23 @@ def recorded_configuration(bag: Path) -> tuple[dict[str, str], dict[str, bytes]]
 
 def restore_scenario(bag: Path, into: Path) -> Path:
     """Write the bag's configuration files into the directory `into`, the scenario with its
-    rig and setups paths pointing at the files beside it, and return the scenario's path."""
+    rig and setups paths pointing at the files beside it, and return the scenario's path.
+    Nothing is written outside `into`, and no file is written twice or through a link
+    (amb_bringup.safe_files)."""
     custom, files = recorded_configuration(bag)
-    name = Path(custom.get("scenario", "")).name
+    name = Path(str(custom.get("scenario", ""))).name
     if not name or name not in files:
         raise ConfigError(str(bag), "attachments", "the bag carries no run configuration (recorded by amb-hil "
                                                    "run or sim --out, it would hold config/<scenario>.yaml)")
     for file_name, data in files.items():
-        (into / file_name).write_bytes(data)
-    doc = yaml.safe_load(files[name])
+        if file_name != name:
+            write_new_file(into, file_name, data)
+    try:
+        doc = yaml.safe_load(files[name])
+    except yaml.YAMLError as exc:
+        raise ConfigError(str(bag), f"attachments: {CONFIG_PREFIX}{name}", f"not YAML ({exc})".splitlines()[0]) from None
+    if not isinstance(doc, dict):
+        raise ConfigError(str(bag), f"attachments: {CONFIG_PREFIX}{name}", "not a scenario (a YAML mapping)")
 
     def beside(path: str) -> str:
         local = into / Path(path).name
@@ -119,13 +133,11 @@ def restore_scenario(bag: Path, into: Path) -> Path:
         return str(local)
     for key in ("rig", "setups"):
         if key in doc:
-            doc[key] = beside(doc[key])
+            doc[key] = beside(str(doc[key]))
     for axis in (doc.get("axes") or {}).values():
         if isinstance(axis, dict) and "rig" in axis:
-            axis["rig"] = beside(axis["rig"])
-    scenario_file = into / name
-    scenario_file.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return scenario_file
+            axis["rig"] = beside(str(axis["rig"]))
+    return write_new_file(into, name, yaml.safe_dump(doc, sort_keys=False).encode())
 
 
 def recorded_estimator(bag: Path) -> str:

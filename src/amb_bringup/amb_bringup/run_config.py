@@ -10,6 +10,7 @@ from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_ros.profiles import profile_class
 
 from .cli_paths import repo_root
+from .safe_files import CONFIG_PREFIX
 
 
 def project_version() -> str:
@@ -39,4 +40,4 @@ def run_custom_data(scenario: str) -> dict[str, str]:
 
 
 def run_attachments(scenario: str) -> list[tuple[str, bytes]]:
-    return [(f"config/{p.name}", p.read_bytes()) for p in run_files(scenario)]
+    return [(f"{CONFIG_PREFIX}{p.name}", p.read_bytes()) for p in run_files(scenario)]
