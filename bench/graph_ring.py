@@ -171,7 +171,7 @@ def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
         rate, bare_turnarounds = baseline(steps, priority)
         bases.append(rate)
         bag = tmp / f"lockstep{i}.mcap"
-        failure, _ = run_graph(scenario, "ekf_saturation", bag, timeout_s=900, realtime_priority=priority)
+        failure = run_graph(scenario, "ekf_saturation", bag, timeout_s=900, realtime_priority=priority).failure
         failures += [failure] if failure else []
         diagnostics = plant_diagnostics(bag)
         reals.append(float(diagnostics.get("samples_per_s", "nan")))
@@ -180,8 +180,8 @@ def lockstep(steps: int, scenario: Path, tmp: Path, priority: int) -> dict:
             turnarounds["baseline"][role].append(bare_turnarounds[role])
             turnarounds["real"][role].append(float(last_diagnostics(bag, node).get("turnaround_p50_us", "nan")))
     trace_dir = tmp / f"trace_{priority}"
-    failure, _ = run_graph(scenario, "ekf_saturation", tmp / "traced.mcap", timeout_s=900, realtime_priority=priority,
-                           trace_dir=trace_dir)
+    failure = run_graph(scenario, "ekf_saturation", tmp / "traced.mcap", timeout_s=900, realtime_priority=priority,
+                        trace_dir=trace_dir).failure
     traced_rate = float(plant_diagnostics(tmp / "traced.mcap").get("samples_per_s", "nan"))
     bare_trace_dir = tmp / f"bare_trace_{priority}"
     bare_traced_rate = printed(bare_ring(steps, priority, trace_dir=bare_trace_dir)["plant"], "steps_per_s")
@@ -195,8 +195,8 @@ def free_running(steps: int, scenario: Path, tmp: Path, priority: int, tick_spin
     """The real graph free-running at 1 kHz, and the bare ring at the same settings just before;
     then one more traced run each: the stages of all samples and of the late ones."""
     bare = bare_free_running(steps, priority, tick_spin)
-    failure, _ = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0,
-                           realtime_priority=priority, tick_spin=tick_spin)
+    failure = run_graph(scenario, "ekf_saturation", tmp / "free.mcap", timeout_s=900, rate_hz=1000.0,
+                        realtime_priority=priority, tick_spin=tick_spin).failure
     diagnostics = plant_diagnostics(tmp / "free.mcap")
     real_dir, bare_dir = tmp / f"free_trace_{priority}_{tick_spin:g}", tmp / f"free_bare_trace_{priority}_{tick_spin:g}"
     run_graph(scenario, "ekf_saturation", tmp / "free_traced.mcap", timeout_s=900, rate_hz=1000.0,

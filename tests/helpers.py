@@ -94,3 +94,35 @@ def edited_yaml(tmp_path, source, edit, name: str) -> Path:
     out = tmp_path / name
     out.write_text(yaml.safe_dump(doc))
     return out
+
+
+def assert_graph_run_equals_offline(scenario_file, bag, estimator):
+    """The beam run in `bag` equals the offline loop of the scenario in every recorded signal
+    (to 1e-9 of each signal's scale), and holds each sample's messages exactly once."""
+    import numpy as np
+    from mcap.reader import make_reader
+    from amb_bringup.bag_runs import bag_to_run, last_diagnostics
+    from amb_core.beam.closed_loop import run_beam
+    from amb_core.beam.design import design_beam
+    from amb_core.beam.scenario import load_beam_scenario
+    scenario = load_beam_scenario(scenario_file)
+    design = design_beam(scenario.rig, scenario.setup)
+    offline = run_beam(scenario, estimator, design)
+    graph = bag_to_run(bag, scenario, design, estimator)
+    assert len(graph.time) == len(offline.time) == scenario.steps + 1
+    for field in ("true_state", "true_currents", "flux_density", "voltage", "measurement", "estimate", "command"):
+        a, b = getattr(graph, field), getattr(offline, field)
+        scale = np.maximum(np.abs(b).max(axis=0), 1e-30)
+        assert np.all(np.abs(a - b) <= 1e-9 * scale), field
+    with open(bag, "rb") as f:
+        summary = make_reader(f).get_summary()
+    counts = {summary.channels[i].topic: n for i, n in summary.statistics.channel_message_counts.items()}
+    # beyond one message per sample, only the copies the nodes say they sent again
+    again = {node: int(last_diagnostics(bag, node).get(key, 0)) for node, key in
+             (("plant_sim", "stall re-publications"), ("estimator", "duplicate samples"),
+              ("controller", "duplicate estimates"))}
+    for topic, n in counts.items():
+        if topic.startswith("/amb/") and topic != "/amb/recorder/progress":
+            node = {"/amb/state_estimate": "estimator", "/amb/voltage_command": "controller",
+                    "/amb/current_reference": "controller"}.get(topic, "plant_sim")
+            assert n == scenario.steps + 1 + again[node], (topic, n, again)

@@ -30,8 +30,8 @@ def rotor_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("rotor")
     scenario_file = short_bearing_scenario(tmp, "rotor_5axis", 0.03, 0.005, 0.02)
     bag = tmp / "rotor.mcap"
-    failure, code = run_graph(scenario_file, None, bag, timeout_s=180)
-    assert failure == "" and code == 0
+    run = run_graph(scenario_file, None, bag, timeout_s=180)
+    assert run.failure == "" and run.code == 0
     return scenario_file, bag
 
 

@@ -21,9 +21,10 @@ from amb_core.beam.design import design_beam
 from amb_core.beam.scenario import load_beam_scenario
 from amb_interfaces import msg as amb_msg
 from amb_ros.qos import GRAPH_QOS
-from helpers import CONFIG, assert_every_sample_recorded, short_scenario
+from helpers import CONFIG, assert_every_sample_recorded, assert_graph_run_equals_offline, short_scenario
 
 EXECUTABLES = [PLANT, ESTIMATOR, CONTROLLER, RECORDER]
+TEST_DOMAIN = int(os.environ["ROS_DOMAIN_ID"])      # the test session's (conftest): where its watchers are
 SCENARIO_NODES = [PLANT, ESTIMATOR, CONTROLLER]   # the executables that take a scenario parameter
 # every per-step topic of a beam run, by short name
 BEAM_TOPICS = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "voltage", "sim/true_state",
@@ -56,21 +57,9 @@ def voltage_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("graph")
     scenario_file = short_scenario(tmp, "beam_voltage", duration=0.01, step_time=0.005)
     bag = tmp / "run.mcap"
-    failure, code = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120, trace_dir=tmp / "trace")
-    assert failure == "" and code == 0
+    run = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120, trace_dir=tmp / "trace")
+    assert run.failure == "" and run.code == 0
     return scenario_file, bag
-
-
-def assert_graph_run_equals_offline(scenario_file, bag, estimator):
-    scenario = load_beam_scenario(scenario_file)
-    design = design_beam(scenario.rig, scenario.setup)
-    offline = run_beam(scenario, estimator, design)
-    graph = bag_to_run(bag, scenario, design, estimator)
-    assert len(graph.time) == len(offline.time) == scenario.steps + 1
-    for field in ("true_state", "true_currents", "flux_density", "voltage", "measurement", "estimate", "command"):
-        a, b = getattr(graph, field), getattr(offline, field)
-        scale = np.maximum(np.abs(b).max(axis=0), 1e-30)
-        assert np.all(np.abs(a - b) <= 1e-9 * scale), field
 
 
 def test_lockstep_graph_equals_the_offline_run(voltage_run):
@@ -82,8 +71,8 @@ def test_lockstep_flux_control_graph_with_the_flux_observer_equals_the_offline_r
     controller node; the estimate carries the angle states and both fluxes, named with units."""
     scenario_file = short_scenario(tmp_path, "beam_flux", duration=0.004, step_time=0.002)
     bag = tmp_path / "flux.mcap"
-    failure, code = run_graph(scenario_file, "flux_observer", bag, timeout_s=120)
-    assert failure == "" and code == 0
+    run = run_graph(scenario_file, "flux_observer", bag, timeout_s=120)
+    assert run.failure == "" and run.code == 0
     assert_graph_run_equals_offline(scenario_file, bag, "flux_observer")
     estimates = read_by_step(bag, {"state_estimate": "/amb/state_estimate"})["state_estimate"]
     assert estimates[0].estimator == "flux_observer"
@@ -150,7 +139,7 @@ def test_stage_trace_lines_up_the_nodes_of_every_sample(voltage_run):
 def test_same_seed_gives_identical_message_values(voltage_run, tmp_path):
     scenario_file, first = voltage_run
     second = tmp_path / "again.mcap"
-    failure, _ = run_graph(scenario_file, "ekf_saturation", second, timeout_s=120)
+    failure = run_graph(scenario_file, "ekf_saturation", second, timeout_s=120).failure
     assert failure == ""
     a, b = read_by_step(first, BEAM_TOPICS), read_by_step(second, BEAM_TOPICS)
     for t in BEAM_TOPICS:
@@ -168,7 +157,7 @@ def test_a_node_that_dies_ends_the_run_with_its_name_and_a_readable_bag(tmp_path
     result = {}
 
     def run():
-        result["out"] = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120)
+        result["out"] = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120, domain=TEST_DOMAIN)
 
     rclpy.init()
     node = rclpy.create_node("crash_watcher")
@@ -188,7 +177,7 @@ def test_a_node_that_dies_ends_the_run_with_its_name_and_a_readable_bag(tmp_path
     assert len(pids) == 1
     os.kill(int(pids[0]), signal.SIGKILL)
     worker.join(timeout=120)
-    failure, _ = result["out"]
+    failure = result["out"].failure
     assert "node estimator" in failure and "exited with status" in failure
     with open(bag, "rb") as f:
         reader = make_reader(f)
@@ -294,36 +283,6 @@ def test_graph_bag_carries_the_run_configuration_and_version(voltage_run):
     assert custom["scenario"] == str(scenario_file.resolve())
 
 
-def test_ctrl_c_stops_every_node_and_leaves_a_readable_bag(tmp_path):
-    import sys
-    scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.4, step_time=0.2)
-    bag = tmp_path / "interrupted.mcap"
-    proc = subprocess.Popen([sys.executable, "-m", "amb_bringup.cli", "run", str(scenario_file), "--out", str(bag)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
-    rclpy.init()
-    node = rclpy.create_node("interrupt_watcher")
-    steps = []
-    node.create_subscription(amb_msg.Angle, "/amb/angle", lambda m: steps.append(m.step), GRAPH_QOS)
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and len(steps) < 300:
-            rclpy.spin_once(node, timeout_sec=0.05)
-    finally:
-        node.destroy_node()
-        rclpy.shutdown()
-    assert len(steps) >= 300
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 1
-    assert "run failed: interrupted" in err
-    for exe in EXECUTABLES:   # no node of the run is left behind
-        assert subprocess.run(["pgrep", "-f", f"{exe.path} --ros-args --params-file {bag.with_suffix('.params.yaml')}"],
-                              capture_output=True).returncode == 1, exe.name
-    with open(bag, "rb") as f:
-        reader = make_reader(f)
-        assert reader.get_summary().statistics.message_count > 0
-
-
 def test_report_reads_a_run_back_from_its_bag_alone(tmp_path):
     """`amb-hil report` at a desk without the run's files: the configuration comes from the bag.
     Its metrics are the offline run's (the lockstep graph equals it), computed by `sim` while
@@ -340,8 +299,8 @@ def test_report_reads_a_run_back_from_its_bag_alone(tmp_path):
     scenario_file = files / "desk_test.yaml"
     scenario_file.write_text(yaml.safe_dump(doc))
     bag = tmp_path / "desk.mcap"
-    failure, code = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120)
-    assert failure == "" and code == 0
+    run = run_graph(scenario_file, "ekf_saturation", bag, timeout_s=120)
+    assert run.failure == "" and run.code == 0
     offline = amb_hil("sim", scenario_file, "--estimator", "ekf_saturation")
     assert offline.returncode == 0, offline.stderr
     samples = load_beam_scenario(scenario_file).steps + 1

@@ -137,11 +137,11 @@ def test_free_running_estimator_skips_to_the_newest_complete_sample(ros_node):
 
 
 @contextmanager
-def controller_under_test(ros_node, suffix: str):
+def controller_under_test(ros_node, suffix: str, *extra):
     """A controller node in a namespace of its own: (the commands it sends, its diagnostics, a
     publisher of estimates to it). Ended by SIGINT, which it must survive cleanly."""
     ns = f"/amb_fault_{os.getpid()}_{suffix}"
-    proc = start(CONTROLLER, ns)
+    proc = start(CONTROLLER, ns, *extra)
     try:
         commands, diag = [], {}
         ros_node.create_subscription(amb_msg.VoltageCommand, f"{ns}/voltage_command", commands.append, GRAPH_QOS)
@@ -154,32 +154,69 @@ def controller_under_test(ros_node, suffix: str):
         assert proc.wait(timeout=20) == 0
 
 
-def test_controller_answers_a_bad_estimate_with_the_safe_command(ros_node):
+def estimate(step, state=(0.0, 0.0, 2.0, 2.0)):
+    return stamped(amb_msg.StateEstimate(state=list(state)), step)
+
+
+def test_lockstep_controller_answers_only_the_expected_step_and_never_a_bad_estimate(ros_node):
+    """No single message moves the controller's expected step: a NaN or short estimate, one from
+    the future and one from the past that was never answered are counted and get no answer; the
+    expected estimate is answered, the one answered last is answered again."""
     with controller_under_test(ros_node, "c") as (commands, diag, est):
-        est.publish(stamped(amb_msg.StateEstimate(state=[0.0, math.inf, 2.0, 2.0]), 0))
-        est.publish(stamped(amb_msg.StateEstimate(state=[0.0, 0.0]), 1))
-        assert spin_until(ros_node, lambda: len(commands) == 2 and int(diag.get("rejected estimates", 0)) == 2)
-        rig = load_beam_scenario(SCENARIO).rig
-        from amb_core.amplifier import AmplifierMode
-        safe = list(operating_command(rig, AmplifierMode.VOLTAGE))
-        assert [list(c.voltage) for c in commands] == [safe, safe]
-        assert [c.step for c in commands] == [0, 1]
+        est.publish(estimate(0, (0.0, math.inf, 2.0, 2.0)))
+        est.publish(estimate(0, (0.0, 0.0)))
+        est.publish(estimate(1000))
+        est.publish(estimate(1))
+        assert spin_until(ros_node, lambda: int(diag.get("rejected estimates", 0)) == 4)
+        assert commands == []
+        assert diag["malformed estimates"] == "2" and diag["future-step estimates"] == "2"
+        for k in (0, 1):
+            est.publish(estimate(k, (1e-4 * (k + 1), 0.0, 2.0, 2.0)))
+        assert spin_until(ros_node, lambda: len(commands) == 2)
+        est.publish(estimate(1))                    # the last answered again: its command again
+        est.publish(estimate(0))                    # from the past, not the last: refused
+        est.publish(estimate(3))                    # skips sample 2: refused
+        est.publish(estimate(2, (3e-4, 0.0, 2.0, 2.0)))
+        assert spin_until(ros_node, lambda: len(commands) == 4 and int(diag.get("rejected estimates", 0)) == 6)
+        assert [c.step for c in commands] == [0, 1, 1, 2]
+        assert list(commands[2].voltage) == list(commands[1].voltage)
+        assert diag["past-step estimates"] == "1" and diag["future-step estimates"] == "3"
+        assert all(math.isfinite(v) for c in commands for v in c.voltage)
+
+
+def test_free_running_controller_sends_the_safe_command_while_only_bad_estimates_come(ros_node):
+    """Free-running, a controller whose estimates stop being usable (here: NaN after sample 0)
+    answers none of them and, once no estimate was taken for estimate_timeout, sends the safe
+    command (the bias voltages) instead of its last one."""
+    from amb_core.amplifier import AmplifierMode
+    safe = list(operating_command(load_beam_scenario(SCENARIO).rig, AmplifierMode.VOLTAGE))
+    with controller_under_test(ros_node, "t", "-p", "mode:=free_running", "-p", "estimate_timeout:=0.2") as (
+            commands, diag, est):
+        est.publish(estimate(0, (1e-4, 0.0, 2.0, 2.0)))
+        assert spin_until(ros_node, lambda: len(commands) == 1)
+        for k in range(1, 6):
+            est.publish(estimate(k, (math.nan, 0.0, 2.0, 2.0)))
+        assert spin_until(ros_node, lambda: int(diag.get("safe commands (stale input)", 0)) >= 1)
+        assert int(diag["malformed estimates"]) >= 1     # a one-sample reader may take only the newest
+        assert commands[0].step == 0 and list(commands[0].voltage) != safe
+        assert len(commands) >= 2 and all(list(c.voltage) == safe and c.step == 1 for c in commands[1:])
 
 
 def test_controller_answers_a_repeated_estimate_with_the_command_it_sent_for_it(ros_node):
-    """The controller fills kept message objects; the answer it remembers for a sample must stay
-    the one it sent, however many samples it answered since (within the remembered ones)."""
+    """The controller fills kept message objects; the answer it gives a re-published sample (the
+    one it answered last) must be the one it sent, however many samples it answered before. An
+    older sample is refused, not answered from memory."""
     from amb_ros.graph_node import REPUBLISH_MEMORY
     with controller_under_test(ros_node, "r") as (commands, diag, est):
         n = REPUBLISH_MEMORY + 2
         for k in range(n):      # distinct angles: distinct commands
-            est.publish(stamped(amb_msg.StateEstimate(state=[1e-4 * k, 0.0, 2.0, 2.0]), k))
+            est.publish(estimate(k, (1e-4 * k, 0.0, 2.0, 2.0)))
         assert spin_until(ros_node, lambda: len(commands) == n)
-        again = n - REPUBLISH_MEMORY               # the oldest sample still remembered
-        est.publish(stamped(amb_msg.StateEstimate(state=[1e-4 * again, 0.0, 2.0, 2.0]), again))
-        assert spin_until(ros_node, lambda: len(commands) == n + 1)
-        assert commands[-1].step == again
-        assert list(commands[-1].voltage) == list(commands[again].voltage) != list(commands[n - 1].voltage)
+        est.publish(estimate(n - 1, (1e-4 * (n - 1), 0.0, 2.0, 2.0)))
+        est.publish(estimate(n - 2, (1e-4 * (n - 2), 0.0, 2.0, 2.0)))
+        assert spin_until(ros_node, lambda: len(commands) == n + 1 and int(diag.get("past-step estimates", 0)) == 1)
+        assert commands[-1].step == n - 1
+        assert list(commands[-1].voltage) == list(commands[n - 1].voltage) != list(commands[n - 2].voltage)
         assert spin_until(ros_node, lambda: int(diag.get("duplicate estimates", 0)) == 1)
 
 

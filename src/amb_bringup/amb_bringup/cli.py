@@ -93,6 +93,9 @@ def add_graph_options(parser) -> None:
     parser.add_argument("--tick-spin", type=float, default=0.0, metavar="S",
                         help="free-running: poll the clock for the last S seconds before each tick instead of "
                              "sleeping (e.g. 0.0004: ticks on time to a few us, costs S x rate of a core)")
+    parser.add_argument("--domain-id", type=int, metavar="N",
+                        help="run the graph on ROS_DOMAIN_ID N, e.g. to join nodes of your own (default: a free "
+                             "domain of its own, printed; docs/topics.md)")
 
 
 def build_parser() -> argparse.ArgumentParser:

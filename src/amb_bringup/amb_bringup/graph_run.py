@@ -2,8 +2,12 @@
 plant as separate processes (found through the ament index, exactly as `ros2 run` finds them),
 runs the scenario to its end, stops everything, and prints the metrics from the bag.
 
-A node that dies ends the run with a message naming it; the bag up to that point is closed and
-readable. Ctrl-C stops every child the same way.
+Guarantees: the graph runs on a DDS domain of its own (amb_bringup.domains), so a second run at
+the same time cannot reach it. A node that dies, a lockstep run that stops advancing and a
+free-running run past its deadline (amb_bringup.supervision) end the run with a message naming
+the node; SIGINT (unless it was ignored when the run started), SIGTERM and SIGHUP stop it the
+same way. Either way every node is stopped, the bag up to that point is closed and readable,
+and the exit status says why.
 """
 from __future__ import annotations
 
@@ -11,6 +15,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +33,8 @@ from amb_ros.topics import DEFAULT_NAMESPACE
 
 from .bag_report import report_bag
 from .cli_paths import repo_root
+from .domains import lease_domain
+from .supervision import LOCKSTEP_STALL_S, GraphWatch, free_running_deadline
 from .stage_report import format_stages, late_samples, load_traces, stages, trace_file
 
 STOP_TIMEOUT_S = 10.0
@@ -95,24 +102,65 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
     return path
 
 
-def graph_environment() -> dict[str, str]:
-    """The environment of the graph's processes: this one, with the project's Fast DDS profiles
-    (config/dds/fastdds_profiles.xml: a 100 ms writer heartbeat) unless a profiles file is set."""
+def graph_environment(domain: int | None = None) -> dict[str, str]:
+    """The environment of the graph's processes: this one, on ROS domain `domain` (None: this
+    process's), with the project's Fast DDS profiles (config/dds/fastdds_profiles.xml: a 100 ms
+    writer heartbeat) unless a profiles file is set."""
     env = dict(os.environ)
+    if domain is not None:
+        env["ROS_DOMAIN_ID"] = str(domain)
     env.setdefault(FASTDDS_PROFILES_VARIABLE, str(repo_root() / "config" / "dds" / "fastdds_profiles.xml"))
     return env
+
+
+class StopSignal(Exception):
+    """A signal asked the run to stop."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class stop_on_signals:
+    """While the block runs, SIGINT (unless ignored before), SIGTERM and SIGHUP raise StopSignal
+    in it, once; afterwards each signal's handler is what it was. Outside the main thread
+    (where Python cannot take signals) it does nothing."""
+
+    def __enter__(self):
+        self.previous = {}
+        if threading.current_thread() is not threading.main_thread():
+            return self
+
+        def raise_stop(signum, _frame):
+            for s in self.previous:             # a second signal while the graph stops is ignored
+                signal.signal(s, signal.SIG_IGN)
+            raise StopSignal(signum)
+        for s in STOP_SIGNALS:
+            if signal.getsignal(s) is signal.SIG_IGN and s == signal.SIGINT:
+                continue    # a script that ignores SIGINT for this run (a background job) keeps it so
+            self.previous[s] = signal.signal(s, raise_stop)
+        return self
+
+    def __exit__(self, *exc):
+        for s, handler in self.previous.items():
+            signal.signal(s, handler)
+        return False
 
 
 class Graph:
     """The child processes of one run, stopped in reverse order of start."""
 
-    def __init__(self, params: Path):
+    def __init__(self, params: Path, domain: int):
         self.params = params
+        self.env = graph_environment(domain)
         self.procs: list[tuple[Executable, subprocess.Popen]] = []
 
     def start(self, exe: Executable) -> None:
         proc = subprocess.Popen([str(exe.path), "--ros-args", "--params-file", str(self.params)],
-                                env=graph_environment(), start_new_session=True)
+                                env=self.env, start_new_session=True)
         self.procs.append((exe, proc))
 
     def crashed(self, ignore: Executable | None = None) -> tuple[Executable, int] | None:
@@ -140,43 +188,80 @@ class Graph:
             self.stop(exe)
 
 
+@dataclass
+class RunOutcome:
+    """How a graph run ended: failure ('' when it completed), the plant's exit code, the
+    signal that stopped it (0: none), the domain it ran on."""
+
+    failure: str
+    code: int
+    signum: int
+    domain: int
+
+
 def run_graph(scenario_file: Path, estimator: str | None, bag: Path, timeout_s: float | None = None,
               rate_hz: float | None = None, realtime_priority: int = 0, tick_spin: float = 0.0,
-              trace_dir: Path | None = None) -> tuple[str, int]:
-    """Run the graph to the end of the scenario (lockstep, or free-running at rate_hz); a
+              trace_dir: Path | None = None, domain: int | None = None,
+              stall_s: float = LOCKSTEP_STALL_S) -> RunOutcome:
+    """Run the graph to the end of the scenario (lockstep, or free-running at rate_hz) on a DDS
+    domain of its own (`domain`: the one to use; None: a free one, amb_bringup.domains); a
     scenario without an estimator node (bearing rigs) runs recorder, controller and plant.
     With realtime_priority, this process's supervising thread runs above the graph's
-    (amb_ros.scheduling.supervisor_priority). Returns (failure message or '', plant exit code)."""
+    (amb_ros.scheduling.supervisor_priority). A lockstep run whose plant stays at one sample for
+    `stall_s` seconds is ended (amb_bringup.supervision)."""
     params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator or "", bag, record=True, rate_hz=rate_hz,
                           realtime_priority=realtime_priority, tick_spin=tick_spin, trace_dir=trace_dir)
-    graph = Graph(params)
-    failure, code = "", 0
-    with supervisor_priority(realtime_priority):
+    profile = profile_class(scenario_file)
+    deadline = None if rate_hz is None else free_running_deadline(load_profile_steps(scenario_file), rate_hz)
+    with lease_domain(domain) as lease, supervisor_priority(realtime_priority):
+        how = "a free one, for this run alone" if lease.chosen else "named by --domain-id"
+        print(f"amb-hil: graph on ROS_DOMAIN_ID {lease.domain} ({how})", file=sys.stderr, flush=True)
+        graph = Graph(params, lease.domain)
+        failure, code, signum = "", 0, 0
+        watch = None
         try:
-            uses_estimator = profile_class(scenario_file).uses_estimator
-            for exe in (RECORDER, ESTIMATOR, CONTROLLER, PLANT):
-                if exe is not ESTIMATOR or uses_estimator:
-                    graph.start(exe)
-            plant = graph.procs[-1][1]
-            start = time.monotonic()
-            while plant.poll() is None:
-                dead = graph.crashed(ignore=PLANT)
-                if dead:
-                    failure = f"node {dead[0].node} ({dead[0].package}/{dead[0].name}) exited with status {dead[1]} during the run"
-                    break
-                if timeout_s is not None and time.monotonic() - start > timeout_s:
-                    failure = f"run exceeded {timeout_s:g} s"
-                    break
-                time.sleep(0.05)
-            if not failure:
-                code = plant.returncode
-                if code != 0:
-                    failure = f"node plant_sim ({PLANT.package}/{PLANT.name}) exited with status {code}"
-        except KeyboardInterrupt:
-            failure = "interrupted"
+            with stop_on_signals():
+                try:
+                    watch = GraphWatch(lease.domain, stall_s)
+                    for exe in (RECORDER, ESTIMATOR, CONTROLLER, PLANT):
+                        if exe is not ESTIMATOR or profile.uses_estimator:
+                            graph.start(exe)
+                    failure, code = supervise(graph, watch, timeout_s, deadline)
+                except StopSignal as stop:
+                    failure, signum = f"stopped by {stop}", stop.signum
+                finally:
+                    graph.stop_all()
         finally:
-            graph.stop_all()
-    return failure, code
+            if watch is not None:
+                watch.close()
+    return RunOutcome(failure, code, signum, lease.domain)
+
+
+def load_profile_steps(scenario_file: Path) -> int:
+    if profile_class(scenario_file).uses_estimator:
+        return load_beam_scenario(scenario_file).steps
+    return load_bearing_scenario(scenario_file).steps
+
+
+def supervise(graph: Graph, watch: GraphWatch, timeout_s: float | None, deadline_s: float | None) -> tuple[str, int]:
+    """Until the plant exits: (failure or '', plant exit code). A node that exits, a run that
+    stops progressing or passes its deadline (GraphWatch), or `timeout_s` is a failure."""
+    plant = graph.procs[-1][1]
+    start = time.monotonic()
+    while plant.poll() is None:
+        dead = graph.crashed(ignore=PLANT)
+        if dead:
+            return f"node {dead[0].node} ({dead[0].package}/{dead[0].name}) exited with status {dead[1]} during the run", 0
+        if timeout_s is not None and time.monotonic() - start > timeout_s:
+            return f"run exceeded {timeout_s:g} s ({watch.where()})", 0
+        problem = watch.problem(deadline_s)
+        if problem:
+            return problem, 0
+        watch.wait(0.05)
+    code = plant.returncode
+    if code != 0:
+        return f"node plant_sim ({PLANT.package}/{PLANT.name}) exited with status {code}", code
+    return "", 0
 
 
 def graph_arguments(args):
@@ -221,8 +306,13 @@ def main(args) -> int:
     print(f"running {scenario.name} as a node graph ({estimator or 'no estimator node'}, {mode}), recording to {bag}",
           file=sys.stderr, flush=True)
     trace_dir = Path(args.trace) if args.trace else None
-    failure, _ = run_graph(scenario_file, estimator, bag, rate_hz=args.free_running,
-                           realtime_priority=args.realtime_priority, tick_spin=args.tick_spin, trace_dir=trace_dir)
+    outcome = run_graph(scenario_file, estimator, bag, rate_hz=args.free_running, realtime_priority=args.realtime_priority,
+                        tick_spin=args.tick_spin, trace_dir=trace_dir, domain=args.domain_id)
+    failure = outcome.failure
+    if outcome.signum:
+        print(f"amb-hil: run {failure} on ROS_DOMAIN_ID {outcome.domain}; the bag up to that point is {bag} "
+              f"(amb-hil report reads it)", file=sys.stderr)
+        return 128 + outcome.signum
     if failure:
         print(f"amb-hil: run failed: {failure}; the bag up to that point is {bag}", file=sys.stderr)
     if trace_dir is not None:

@@ -9,14 +9,16 @@ flux-density control, or state-space control with its reduced observer), fed by 
 directly. Answers the sample k of /amb/position, /amb/flux_density and /amb/current (all three
 in, in any order) with /amb/voltage_command of sample k, one converter command per axis.
 
-Either way, an input with the wrong length or a NaN/Inf entry is rejected and counted, and the
-command for that sample is the safe command (the bias operating point of the beam, 0 V for a
-bearing's converters), never a value computed from bad data; the controllers' states are not
-advanced by it. The same sample again (a re-published one) gets the same command again.
+Either way, an input is taken only for the sample the controller expects next (lockstep) or
+within what the wall clock allows (free-running, amb_core.timing.StepWindow); an input from
+the past or the future, with the wrong length or a NaN/Inf entry is rejected and counted, is
+never answered and moves nothing: the controllers' states and the expected step stay as they
+were. The same sample again (a re-published one) gets the same command again.
 
-With `estimate_timeout` > 0 (free-running), an input that is older than that many seconds of
-wall time makes the controller publish the safe command, once per timeout, until inputs come
-again.
+With `estimate_timeout` > 0 (free-running), no input taken for that many seconds of wall time
+(the estimator stopped, or sends only what is rejected) makes the controller publish the safe
+command (the bias operating point of the beam, 0 V for a bearing's converters), once per
+timeout, until inputs are taken again.
 
 Parameters (besides those of every graph node, amb_ros.graph_node): estimate_timeout [s] (0 = off).
 """
@@ -27,6 +29,7 @@ import time
 from amb_core.beam.closed_loop import make_controller
 from amb_core.beam.scenario import latest_change
 from amb_core.hybrid.setups import make_axis_controller
+from amb_core.timing import StepWindow
 from amb_interfaces import msg as amb_msg
 from amb_ros import bearing_messages
 from amb_ros.beam_messages import command_message
@@ -61,15 +64,16 @@ class StateFeedbackLoop:
         node.trace.mark("in", "state_estimate", k)
         if not node.input_arrived(k):
             return
+        try:
+            state = checked_values(msg.state, self.states, "estimate")
+        except Rejected as exc:
+            node.reject(self.INPUT_KIND, str(exc))
+            return
+        node.took(k)
         reference = latest_change(self.reference_changes, node.next_step, k)   # skipped samples' changes too
         if reference is not None:
             self.controller.set_reference(reference)
-        try:
-            u = self.controller.command(checked_values(msg.state, self.states, "estimate"))
-        except Rejected as exc:
-            node.reject(self.INPUT_KIND, str(exc))
-            u = node.safe_command_counted()
-        node.answer(k, self.message(k, u))
+        node.answer(k, self.message(k, self.controller.command(state)))
 
 
 class AxisFeedbackLoop:
@@ -103,23 +107,28 @@ class AxisFeedbackLoop:
             # a re-published sample is answered again once, at its position message
             if not self.node.input_arrived(k, complete=name == "position"):
                 return
-            sample = self.pending.setdefault(k, {})
-            sample[name] = getattr(msg, name)
+            try:
+                values = checked_values(getattr(msg, name), self.axes, name)
+            except Rejected as exc:
+                self.node.reject(self.INPUT_KIND, str(exc))
+                return
+            sample = self.pending.get(k)
+            if sample is None:
+                sample = self.node.keep_pending(self.pending, k, {})
+            if name in sample:      # the first well-formed part of a sample is the one used
+                self.node.counts[f"duplicate {name}"] += 1
+                return
+            sample[name] = values
             if len(sample) == len(self.INPUTS):
+                self.node.took(k)
                 self.answer(k, self.pending.pop(k))
         return on_message
 
-    def answer(self, k: int, sample) -> None:
+    def answer(self, k: int, values) -> None:
         node = self.node
         for old in [s for s in self.pending if s < k]:   # free-running: parts of samples that never completed
             del self.pending[old]
             node.counts["incomplete sensor samples"] += 1
-        try:
-            values = {name: checked_values(sample[name], self.axes, name) for name in self.INPUTS}
-        except Rejected as exc:
-            node.reject(self.INPUT_KIND, str(exc))
-            node.answer(k, self.message(k, node.safe_command_counted()))
-            return
         self.last_reference = self.test.reference_at(k * node.sample_time)
         u = [c.update(values["position"][i], values["current"][i], values["flux_density"][i], self.last_reference)
              for i, c in enumerate(self.controllers)]
@@ -130,6 +139,7 @@ class ControllerNode(GraphNode):
     def __init__(self):
         super().__init__("controller")
         self.next_step = 0
+        self.answered_at = 0.0          # time.perf_counter() of the last answer
         self.pub = self.create_publisher(self.command.msg_class, self.topic(self.command.topic), GRAPH_QOS)
         self.loop = (AxisFeedbackLoop if self.profile.kind == "bearing" else StateFeedbackLoop)(self)
         self.estimate_timeout = float(self.declare_parameter("estimate_timeout", 0.0).value)
@@ -137,29 +147,25 @@ class ControllerNode(GraphNode):
             self.create_timer(self.estimate_timeout, self.check_stale)
 
     def input_arrived(self, k: int, complete: bool = True) -> bool:
-        """Whether an input of sample k is new. Otherwise, when `complete` (the input that stands
-        for the whole sample): a sample already answered gets its answer again, one from the past
-        that was never answered is rejected."""
+        """Whether an input of sample k is new input (amb_core.timing.StepWindow); a past or
+        future step is counted as rejected. The sample answered last, when `complete` (the
+        input that stands for the whole sample), gets its answer again."""
         self.input_came()
-        if k >= self.next_step:
-            return True
         kind = self.loop.INPUT_KIND
-        if complete and not self.answer_again(k, self.pub, f"duplicate {kind}"):
-            self.reject(kind, f"step {k} is in the past (next {self.next_step})")
-        return False
-
-    def safe_command_counted(self) -> list[float]:
-        self.counts["safe commands"] += 1
-        return self.safe_command
+        verdict = self.admit(k, self.next_step, kind)
+        if verdict == StepWindow.REPEAT and complete and not self.answer_again(k, self.pub, f"duplicate {kind}"):
+            self.reject(kind, f"step {k} was never answered (next {self.next_step})", "past-step")
+        return verdict == StepWindow.NEW
 
     def answer(self, k: int, msg) -> None:
         self.publish(self.pub, self.command.topic, msg, k)
         self.answer_sent()
         self.remember_answer(k, msg)
         self.next_step = k + 1
+        self.answered_at = time.perf_counter()
 
     def check_stale(self) -> None:
-        if self.next_step == 0 or time.perf_counter() - self.input_time < self.estimate_timeout:
+        if self.next_step == 0 or time.perf_counter() - self.answered_at < self.estimate_timeout:
             return
         self.counts["safe commands (stale input)"] += 1
         self.pub.publish(self.loop.message(self.next_step, self.safe_command, answer=False))

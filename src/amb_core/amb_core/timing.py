@@ -103,3 +103,62 @@ class LoopTiming:
         out.update(percentiles_us("period_error", [abs(p - self.nominal) for p in self.periods.values]))
         out.update(self.latencies.summary("latency"))
         return out
+
+
+# free-running: how far past the wall clock's count a sample's step may be, in samples at least
+FUTURE_MARGIN_SAMPLES = 2 * STALE_SAMPLES
+FUTURE_MARGIN_S = 0.05          # ... and in seconds of the loop's rate
+
+
+class StepWindow:
+    """Which sample step a loop node takes as its next input: the acceptance rule that keeps a
+    stray, forged or malformed message from moving the node's expected step (docs/topics.md).
+
+    Lockstep (``rate_hz`` None): only the expected step is new input; the step answered last is
+    a re-publication (answered again); every other step is refused.
+
+    Free-running: the expected step and later ones are new input up to the newest step the wall
+    clock allows, ``k0 + rate_hz (t - t0) + margin``, where ``(k0, t0)`` is the first input
+    taken (its step and its time of arrival) and the margin is the larger of
+    FUTURE_MARGIN_SAMPLES and FUTURE_MARGIN_S of samples. A real plant never exceeds that bound:
+    its ticks follow the wall clock from the moment its first sample was answered, which is
+    after every loop node received that sample. The anchor is set once, so no sequence of
+    accepted messages can ratchet the bound forward.
+
+    Parameters
+    ----------
+    rate_hz : float or None
+        The loop's tick rate [Hz] (free-running), or None for lockstep.
+    """
+
+    NEW, REPEAT, PAST, FUTURE = "new", "repeat", "past", "future"
+
+    def __init__(self, rate_hz: float | None):
+        self.rate_hz = rate_hz
+        self.margin = 0 if rate_hz is None else max(FUTURE_MARGIN_SAMPLES, int(rate_hz * FUTURE_MARGIN_S))
+        self.anchor: tuple[int, float] | None = None
+
+    def newest_allowed(self, now: float) -> int | None:
+        """The newest step free-running input may have at time `now` [s, time.monotonic()];
+        None before the first input (and in lockstep)."""
+        if self.rate_hz is None or self.anchor is None:
+            return None
+        k0, t0 = self.anchor
+        return k0 + int(self.rate_hz * max(0.0, now - t0)) + 1 + self.margin
+
+    def classify(self, step: int, expected: int, now: float) -> str:
+        """NEW, REPEAT (the step before `expected`), PAST or FUTURE for an input of sample
+        `step` while the node expects `expected`, arriving at `now` [s, time.monotonic()]."""
+        if step == expected - 1:
+            return self.REPEAT
+        if step < expected:
+            return self.PAST
+        if self.rate_hz is None:
+            return self.NEW if step == expected else self.FUTURE
+        newest = self.newest_allowed(now)
+        return self.NEW if newest is None or step <= newest else self.FUTURE
+
+    def taken(self, step: int, now: float) -> None:
+        """An input of sample `step` was taken at `now`: the first one anchors the window."""
+        if self.anchor is None:
+            self.anchor = (step, now)

@@ -9,11 +9,14 @@ the messages in. Free-running predicts with the command of k-1 if it came before
 of k, else with the newest one it has (the plant applied that one too; the bias command before
 the first). The arithmetic is the offline `step`'s, in the same order: a lockstep graph run
 equals `amb-hil sim`.
-The same sensor sample again (a plant re-publication) gets the estimate already computed for it;
-a command no newer than the one last predicted with is counted and dropped (a re-sent
-command, or one that came too late in free-running, never replaces a newer one).
-Malformed messages (wrong length, NaN/Inf, a step from the past that was never estimated) are
-rejected and counted on /diagnostics; they never reach the filter.
+Acceptance (docs/topics.md): a sensor message is taken for the sample the estimator expects
+next (lockstep) or within what the wall clock allows (free-running, amb_core.timing.StepWindow);
+the same sensor sample again (a plant re-publication) gets the estimate already computed for it.
+A command is taken only if it answers a sample already estimated and is newer than the one last
+predicted with (a re-sent command, or one that came too late in free-running, never replaces a
+newer one). The first well-formed message of a sample and topic is the one used. Everything
+else (wrong length, NaN/Inf, a step outside those bounds) is rejected and counted on
+/diagnostics; it never reaches the filter and never moves the expected step.
 
 Parameters (besides those of every graph node, amb_ros.graph_node, `mode` among them): estimator
 (steady_state | ekf_saturation | ekf_classical, and flux_observer for a flux-control setup; any
@@ -26,6 +29,7 @@ from amb_core.beam.sensors import measurement_vector
 from amb_core.config import ConfigError
 from amb_interfaces import msg as amb_msg
 from amb_ros.beam_messages import estimate_message
+from amb_core.timing import StepWindow
 from amb_ros.graph_node import GraphNode
 from amb_ros.messages import Rejected, checked_values
 from amb_ros.node_main import main_for
@@ -64,34 +68,53 @@ class EstimatorNode(GraphNode):
     def diagnostic_values(self) -> dict[str, str]:
         return {"estimator": self.estimator_name, "next_step": str(self.next_step)}
 
-    def accept(self, store: dict, msg, values, what: str, is_sensor: bool) -> None:
+    def accept_sensor(self, store: dict, msg, values, what: str) -> None:
         self.input_came()
         k = msg.step
-        if is_sensor and k < self.next_step:
+        verdict = self.admit(k, self.next_step, what)
+        if verdict == StepWindow.REPEAT:
             if not self.answer_again(k, self.pub, "duplicate samples"):
-                self.reject(what, f"{what}: step {k} is in the past (next {self.next_step})")
+                self.reject(what, f"{what}: step {k} was never estimated (next {self.next_step})", "past-step")
+            return
+        if verdict != StepWindow.NEW:
+            return
+        if k in store:
+            self.counts[f"duplicate {what}"] += 1
             return
         try:
-            store[k] = values()
+            value = values()
         except Rejected as exc:
             self.reject(what, str(exc))
             return
+        self.keep_pending(store, k, value)
+        self.took(k)
         self.process()
 
     def on_angle(self, msg) -> None:
         self.trace.mark("in", "angle", msg.step)
-        self.accept(self.angles, msg, lambda: checked_values(msg.angle, 1, "angle")[0], "angle", True)
+        self.accept_sensor(self.angles, msg, lambda: checked_values(msg.angle, 1, "angle")[0], "angle")
 
     def on_current(self, msg) -> None:
         self.trace.mark("in", "current", msg.step)
-        self.accept(self.currents, msg, lambda: checked_values(msg.current, 2, "current"), "current", True)
+        self.accept_sensor(self.currents, msg, lambda: checked_values(msg.current, 2, "current"), "current")
 
     def on_command(self, msg) -> None:
-        self.trace.mark("in", self.command.topic, msg.step)
-        if msg.step <= self.last_command_step:   # already used, or older than the one used: never stored
+        self.input_came()
+        k = msg.step
+        self.trace.mark("in", self.command.topic, k)
+        if k <= self.last_command_step or k in self.commands:   # already used, older, or a second copy
             self.counts["stale or duplicate commands"] += 1
             return
-        self.accept(self.commands, msg, lambda: self.command_values(msg), "command", False)
+        if k >= self.next_step:     # a command answers an estimate this node has sent
+            self.reject("command", f"command: step {k} answers no estimate yet (next {self.next_step})",
+                        "future-step")
+            return
+        try:
+            self.commands[k] = self.command_values(msg)
+        except Rejected as exc:
+            self.reject("command", str(exc))
+            return
+        self.process()
 
     def sensors_ready(self, k: int) -> bool:
         return k in self.angles and (self.outputs == 1 or k in self.currents)

@@ -66,9 +66,6 @@ PROGRESS_PERIOD_S = 2.0
 class PlantSimNode(GraphNode):
     def __init__(self):
         super().__init__("plant_sim")
-        self.rate_hz = float(self.declare_parameter("rate_hz", 1000.0).value)
-        if not self.rate_hz > 0:
-            raise ConfigError("<ros parameters>", "plant_sim.rate_hz", f"must be positive, got {self.rate_hz}")
         self.tick_spin = float(self.declare_parameter("tick_spin", 0.0).value)
         if tick_spin_problem(self.tick_spin, self.rate_hz):
             raise ConfigError("<ros parameters>", "plant_sim.tick_spin", tick_spin_problem(self.tick_spin, self.rate_hz))
@@ -143,9 +140,20 @@ class PlantSimNode(GraphNode):
         self.last_publish = time.monotonic()
 
     def on_command(self, msg) -> None:
+        """Acceptance (docs/topics.md): a command answers a sample already published, so a
+        step past the newest sample is refused; lockstep takes only the command of the sample
+        it holds, free-running any newer than the newest it has."""
         self.input_came()
-        self.trace.mark("in", self.command.topic, msg.step)
+        k = msg.step
+        self.trace.mark("in", self.command.topic, k)
         if not self.started or self.exit_code is not None:
+            return
+        if k > self.step:
+            self.reject("commands", f"command for sample {k}, which is not published yet (newest {self.step})",
+                        "future-step")
+            return
+        if not self.free_running and k != self.step:
+            self.counts["stale or duplicate commands"] += 1
             return
         try:
             u = self.command_values(msg)
@@ -154,13 +162,10 @@ class PlantSimNode(GraphNode):
             # keeps the last good command
             self.reject("commands", str(exc))
             return
-        if self.run_start is None and msg.step == 0:
+        if self.run_start is None:      # the first command taken answers sample 0: the loop has closed
             self.run_start = time.monotonic()
         if self.free_running:
-            self.on_free_running_command(msg.step, u)
-            return
-        if msg.step != self.step:
-            self.counts["stale or duplicate commands"] += 1
+            self.on_free_running_command(k, u)
             return
         self.retries = 0
         self.trace.mark("work_start", "step", self.step)
@@ -204,6 +209,8 @@ class PlantSimNode(GraphNode):
                 self.timing.answered(step, now - sent)
             if self.latest is None or step > self.latest[0]:
                 self.latest = (step, u)
+            else:
+                self.counts["stale or duplicate commands"] += 1
         if self.ticker is None:     # sample 0 is answered: the loop has closed, the clock starts
             self.ticker = threading.Thread(target=self.free_run, name="plant_ticks", daemon=True)
             self.ticker.start()

@@ -10,7 +10,8 @@ latency; on /diagnostics as turnaround_p50_us, _p99_us, _max_us over the last sa
 
 Parameters of every graph node: scenario (YAML path), mode (lockstep | free_running: the plant's
 timing mode, which the estimator and controller follow; free-running they subscribe to the loop's
-topics with amb_ros.qos.LATEST_QOS), topic_namespace (/amb),
+topics with amb_ros.qos.LATEST_QOS), rate_hz (the free-running loop's tick rate [Hz], which
+bounds the steps a node accepts, amb_core.timing.StepWindow), topic_namespace (/amb),
 realtime_priority (SCHED_FIFO priority of every thread of the process, 0 = ordinary),
 trace_file (where to write the node's stage marks as it ends, amb_ros.stage_trace; empty = none)."""
 from __future__ import annotations
@@ -23,7 +24,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 
 from amb_core.config import ConfigError
-from amb_core.timing import DurationWindow
+from amb_core.timing import DurationWindow, StepWindow
 
 from .messages import checked_values
 from .profiles import load_profile
@@ -35,6 +36,7 @@ from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
 DIAGNOSTICS_PERIOD_S = 1.0
 ACK_TIMEOUT_S = 2.0
 REPUBLISH_MEMORY = 8     # samples whose answers are kept for re-published samples
+PENDING_LIMIT = 256      # samples whose inputs a node holds while they are incomplete
 MODES = ("lockstep", "free_running")
 
 
@@ -51,6 +53,10 @@ class GraphNode(Node):
         if self.mode not in MODES:
             raise ConfigError("<ros parameters>", f"{name}.mode", f"unknown mode {self.mode!r}; choose lockstep or free_running")
         self.free_running = self.mode == "free_running"
+        self.rate_hz = float(self.declare_parameter("rate_hz", 1000.0).value)
+        if not self.rate_hz > 0:
+            raise ConfigError("<ros parameters>", f"{name}.rate_hz", f"must be positive, got {self.rate_hz}")
+        self.step_window = StepWindow(self.rate_hz if self.free_running else None)
         self.input_qos = loop_input_qos(self.free_running)    # of the loop's topics
         self.profile = load_profile(path)
         self.scenario = self.profile.scenario
@@ -92,9 +98,35 @@ class GraphNode(Node):
         loop of its own, the input that came at time.perf_counter() = start)."""
         self.turnaround.add(time.perf_counter() - (self.input_time if start is None else start))
 
-    def reject(self, what: str, reason: str) -> None:
+    def reject(self, what: str, reason: str, cause: str = "malformed") -> None:
+        """Count a message that is not used: on /diagnostics as `rejected <what>` and as
+        `<cause> <what>` (malformed, past-step, future-step)."""
         self.counts[f"rejected {what}"] += 1
+        self.counts[f"{cause} {what}"] += 1
         self.last_problem = reason
+
+    def admit(self, step: int, expected: int, what: str) -> str:
+        """The verdict of amb_core.timing.StepWindow on an input of sample `step` while the
+        node expects `expected`; a past or future step is counted as rejected here. The caller
+        calls `self.step_window.taken` once it has checked the values and taken the input."""
+        verdict = self.step_window.classify(step, expected, time.monotonic())
+        if verdict in (StepWindow.PAST, StepWindow.FUTURE):
+            self.reject(what, f"{what}: step {step} refused (expected {expected})", f"{verdict}-step")
+        return verdict
+
+    def keep_pending(self, store: dict, step: int, value):
+        """store[step] = value, for inputs of a sample that is not complete yet; a store never
+        holds more than PENDING_LIMIT samples (the oldest goes, counted), whatever a flood
+        sends. Returns value."""
+        if step not in store and len(store) >= PENDING_LIMIT:
+            del store[min(store)]
+            self.counts["incomplete samples dropped"] += 1
+        store[step] = value
+        return value
+
+    def took(self, step: int) -> None:
+        """An input of sample `step` passed every check and is used."""
+        self.step_window.taken(step, time.monotonic())
 
     def command_values(self, msg) -> list[float]:
         """The values of a command message (two coils, or one per axis), checked (raises Rejected)."""

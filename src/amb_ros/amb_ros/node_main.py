@@ -1,14 +1,18 @@
 """Main loop shared by every AMB HIL node: one process, one node, the events executor.
 
-The events executor ran lockstep rings 2-3x faster than SingleThreadedExecutor.spin_once here
-(see ../shared/TOOLCHAIN.md, bench/). SIGINT and SIGTERM end the loop cleanly: the node's
-`drain()` and `close()` run (the recorder takes what is still in flight and finishes its file) and the process exits with the node's
-exit code. A configuration error prints one line and exits with status 2.
+Guarantees: SIGINT, SIGTERM and SIGHUP end the loop cleanly: the node's `drain()` and
+`close()` run (the recorder takes what is still in flight and finishes its file) and the
+process exits with the node's exit code. A configuration error prints one line and exits with
+status 2. A thread of the node that dies of an exception ends the node: one line naming the
+thread and the exception, then the traceback, and exit status EXIT_THREAD_DIED. The events
+executor is the one chosen for its throughput (docs/design.md).
 """
 from __future__ import annotations
 
 import signal
 import sys
+import threading
+import traceback
 
 import rclpy
 from rclpy.experimental import EventsExecutor
@@ -18,7 +22,8 @@ from amb_core.config import EXIT_CONFIG, ConfigError
 
 from .scheduling import freeze_heap
 
-
+EXIT_THREAD_DIED = 4
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 def run_node(node_class, argv=None) -> int:
     rclpy.init(args=argv if argv is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
@@ -27,9 +32,17 @@ def run_node(node_class, argv=None) -> int:
     def on_signal(signum, _frame):
         stop["signal"] = signum
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, on_signal)
     node = None
+
+    def on_thread_death(args) -> None:
+        print(f"{node_class.__name__}: error: thread {args.thread.name if args.thread else '?'} died: "
+              f"{args.exc_type.__name__}: {args.exc_value}", file=sys.stderr, flush=True)
+        traceback.print_exception(args.exc_type, args.exc_value, args.exc_traceback, file=sys.stderr)
+        if node is not None:
+            node.exit_code = EXIT_THREAD_DIED
+    threading.excepthook = on_thread_death
     try:
         try:
             node = node_class()

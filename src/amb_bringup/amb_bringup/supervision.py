@@ -1,0 +1,96 @@
+"""What the supervising process of `amb-hil run` watches besides its children's exit: the
+nodes' /diagnostics on the run's domain, and from them whether the run still makes progress.
+
+Guarantees: a lockstep run whose plant has not advanced its sample for LOCKSTEP_STALL_S, a
+plant that sent no diagnostics for as long, and a free-running run past its deadline (the
+time its samples take at its rate, plus START_S and a quarter more) are reported as a failure
+that names the node and says where each node was.
+"""
+from __future__ import annotations
+
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
+
+from amb_ros.qos import DIAGNOSTICS_QOS
+from amb_ros.topics import DIAGNOSTICS_TOPIC
+
+LOCKSTEP_STALL_S = 30.0     # a lockstep ring's rate varies too much for a deadline: no progress for this long
+START_S = 60.0              # processes start, load their kernels and discover each other
+PACING_NODE = "plant_sim"
+
+
+def free_running_deadline(steps: int, rate_hz: float) -> float:
+    """Seconds a free-running run of `steps` samples at `rate_hz` may take from its start."""
+    return START_S + 1.25 * steps / rate_hz
+
+
+class GraphWatch:
+    """A node of its own context on the run's domain that keeps each node's last diagnostics
+    and the time the plant's sample last advanced.
+
+    Parameters
+    ----------
+    domain : int
+        The run's ROS_DOMAIN_ID.
+    stall_s : float
+        Lockstep: how long [s] the plant's sample may stay the same before the run is ended.
+    """
+
+    def __init__(self, domain: int, stall_s: float = LOCKSTEP_STALL_S):
+        self.stall_s = stall_s
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node("amb_hil_supervisor", context=self.context, start_parameter_services=False)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.last: dict[str, dict[str, str]] = {}
+        self.started = time.monotonic()
+        self.step = -1
+        self.advanced = self.started      # when the plant's sample last changed (or the watch started)
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_diagnostics, DIAGNOSTICS_QOS)
+
+    def on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            self.last[status.name] = values
+            if status.name == PACING_NODE:
+                try:
+                    step = int(values.get("step", "-1"))
+                except ValueError:
+                    continue
+                if step != self.step:
+                    self.step, self.advanced = step, time.monotonic()
+
+    def wait(self, seconds: float) -> None:
+        """Take the diagnostics that came, waiting up to `seconds`."""
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def where(self) -> str:
+        """Each node's position in the loop, from its last diagnostics."""
+        parts = []
+        for name, values in sorted(self.last.items()):
+            position = values.get("step") or values.get("next_step")
+            if position is not None:
+                parts.append(f"{name} at {'sample' if 'step' in values else 'next step'} {position}")
+        return "; ".join(parts) or "no node has reported"
+
+    def problem(self, free_running_deadline_s: float | None) -> str:
+        """Why the run must end now, or '' while it progresses."""
+        now = time.monotonic()
+        if free_running_deadline_s is not None:
+            if now - self.started > free_running_deadline_s:
+                return (f"node {PACING_NODE}: the free-running run exceeded its deadline of {free_running_deadline_s:.0f} s "
+                        f"({self.where()})")
+            return ""
+        allowed = START_S if self.step < 0 else self.stall_s
+        if now - self.advanced > allowed:
+            return (f"node {PACING_NODE}: no progress for {now - self.advanced:.0f} s ({self.where()})")
+        return ""
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
