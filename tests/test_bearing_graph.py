@@ -94,7 +94,7 @@ def test_run_command_on_a_bearing_scenario(tmp_path):
     assert bad.returncode == 2 and "--estimator" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
 
 
-def test_bearing_controller_answers_bad_sensor_data_with_zero_volts(ros_node, tmp_path):  # noqa: F811
+def test_bearing_controller_drops_bad_and_out_of_step_sensor_data(ros_node, tmp_path):  # noqa: F811
     import subprocess
     scenario_file = short_bearing_scenario(tmp_path, "rotor_5axis", 0.01, 0.002, 0.006)
     ns = f"/amb_fault_{os.getpid()}_b"
@@ -113,15 +113,19 @@ def test_bearing_controller_answers_bad_sensor_data_with_zero_volts(ros_node, tm
             pubs["flux_density"].publish(stamped(amb_msg.FluxDensity(flux_density=list(flux_density)), k))
             pubs["position"].publish(stamped(amb_msg.Position(position=list(position)), k))
         sample(0, [0.0, math.nan, 0.0, 0.0, 0.0])          # NaN
-        sample(1, [0.0] * 4)                               # one axis short
-        sample(2, [1e-6] * 5)                              # good: the controllers act
-        assert spin_until(ros_node, lambda: len(commands) == 3 and int(diag.get("rejected sensor samples", 0)) == 2)
-        assert [c.step for c in commands] == [0, 1, 2]
-        assert list(commands[0].voltage) == [0.0] * 5 == list(commands[1].voltage)
-        assert all(v != 0.0 and math.isfinite(v) for v in commands[2].voltage)
-        sample(2, [1e-6] * 5)                              # the same sample again: the same answer
-        assert spin_until(ros_node, lambda: len(commands) == 4)
-        assert list(commands[3].voltage) == list(commands[2].voltage)
+        sample(0, [0.0] * 4)                               # one axis short
+        sample(1, [1e-6] * 5)                              # well-formed, but not the expected sample
+        assert spin_until(ros_node, lambda: int(diag.get("rejected sensor samples", 0)) == 5)
+        assert commands == []                              # none answered, no controller advanced
+        assert diag["malformed sensor samples"] == "2" and diag["future-step sensor samples"] == "3"
+        sample(0, [1e-6] * 5)                              # good: the controllers act
+        sample(1, [2e-6] * 5)
+        assert spin_until(ros_node, lambda: len(commands) == 2)
+        assert [c.step for c in commands] == [0, 1]
+        assert all(v != 0.0 and math.isfinite(v) for c in commands for v in c.voltage)
+        sample(1, [2e-6] * 5)                              # the same sample again: the same answer
+        assert spin_until(ros_node, lambda: len(commands) == 3)
+        assert list(commands[2].voltage) == list(commands[1].voltage)
     finally:
         proc.send_signal(2)
         assert proc.wait(timeout=20) == 0

@@ -34,6 +34,7 @@ from amb_ros.topics import DEFAULT_NAMESPACE
 from .bag_report import report_bag
 from .cli_paths import repo_root
 from .domains import lease_domain
+from .run_config import scenario_steps
 from .supervision import LOCKSTEP_STALL_S, GraphWatch, free_running_deadline
 from .stage_report import format_stages, late_samples, load_traces, stages, trace_file
 
@@ -212,7 +213,7 @@ def run_graph(scenario_file: Path, estimator: str | None, bag: Path, timeout_s: 
     params = write_params(bag.with_suffix(".params.yaml"), scenario_file, estimator or "", bag, record=True, rate_hz=rate_hz,
                           realtime_priority=realtime_priority, tick_spin=tick_spin, trace_dir=trace_dir)
     profile = profile_class(scenario_file)
-    deadline = None if rate_hz is None else free_running_deadline(load_profile_steps(scenario_file), rate_hz)
+    deadline = None if rate_hz is None else free_running_deadline(scenario_steps(scenario_file), rate_hz)
     with lease_domain(domain) as lease, supervisor_priority(realtime_priority):
         how = "a free one, for this run alone" if lease.chosen else "named by --domain-id"
         print(f"amb-hil: graph on ROS_DOMAIN_ID {lease.domain} ({how})", file=sys.stderr, flush=True)
@@ -235,12 +236,6 @@ def run_graph(scenario_file: Path, estimator: str | None, bag: Path, timeout_s: 
             if watch is not None:
                 watch.close()
     return RunOutcome(failure, code, signum, lease.domain)
-
-
-def load_profile_steps(scenario_file: Path) -> int:
-    if profile_class(scenario_file).uses_estimator:
-        return load_beam_scenario(scenario_file).steps
-    return load_bearing_scenario(scenario_file).steps
 
 
 def supervise(graph: Graph, watch: GraphWatch, timeout_s: float | None, deadline_s: float | None) -> tuple[str, int]:

@@ -34,14 +34,16 @@ from std_msgs.msg import Int64
 
 from amb_ros.node_main import main_for
 from amb_ros.profiles import BeamProfile, profile_class
-from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS
+from amb_ros.messages import sample_step
+from amb_ros.qos import DIAGNOSTICS_QOS, GRAPH_QOS, RECORDER_QOS
 from amb_ros.scheduling import lower_process_priority, recorder_niceness
 from amb_ros.topics import COMMAND_TOPICS, DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, RECORDER_PROGRESS_TOPIC, full_name, graph_topics, sample_topics
 
 from .bag import BagWriter, type_hash_string
-from .run_config import run_custom_data, run_attachments
+from .run_config import run_attachments, run_custom_data, scenario_steps
 
 DRAIN_IDLE_S = 0.3
+DRAIN_MAX_S = 8.0       # inside the supervisor's stop timeout (graph_run.STOP_TIMEOUT_S)
 PROGRESS_PERIOD_S = 0.01
 
 
@@ -66,9 +68,12 @@ class RecorderNode(Node):
         self.registered: set[str] = set()
         self.last_message = time.monotonic()
         for topic, type_name in self.types.items():
-            qos = DIAGNOSTICS_QOS if topic == DIAGNOSTICS_TOPIC else GRAPH_QOS
+            qos = DIAGNOSTICS_QOS if topic == DIAGNOSTICS_TOPIC else RECORDER_QOS
             self.create_subscription(message_class(type_name), topic, self._callback(topic), qos, raw=True)
         self.per_sample = sample_topics(namespace, profile.sensor_topics, profile.uses_estimator)
+        # per per-sample topic, the next step of the unbroken run 0, 1, 2, ... recorded on it
+        self.next_step = dict.fromkeys(self.per_sample, 0)
+        self.last_step = scenario_steps(scenario) if scenario else None
         self.command_topics = {full_name(namespace, t) for t in COMMAND_TOPICS}
         self._ready = False
         self.progress_pub = self.create_publisher(Int64, full_name(namespace, RECORDER_PROGRESS_TOPIC), GRAPH_QOS)
@@ -90,14 +95,13 @@ class RecorderNode(Node):
 
     def publish_progress(self) -> None:
         """-2 until every publisher is discovered, then the last sample written on every
-        per-sample topic (-1: none yet). Samples are counted, not decoded: a re-published sample
-        (stall recovery) makes the figure one too high for a moment, which only relaxes the
-        back-pressure slightly."""
+        per-sample topic that has messages (-1: none yet): the end of the unbroken run of steps
+        0, 1, 2, ... on each, read from the messages' bytes (amb_ros.messages.sample_step), so
+        messages of other steps (a re-published sample, a stray publisher's) do not count."""
         if not self.ready():
             self.progress_pub.publish(Int64(data=-2))
             return
-        counts = self.writer.message_counts
-        active = [counts[t] for t in self.per_sample if t in counts]
+        active = [self.next_step[t] for t in self.per_sample if t in self.registered]
         self.progress_pub.publish(Int64(data=min(active) - 1 if active else -1))
 
     def _callback(self, topic: str):
@@ -109,13 +113,30 @@ class RecorderNode(Node):
                 self.registered.add(topic)
             now = time.time_ns()
             self.writer.write(topic, data, now, now)
+            if topic in self.next_step and sample_step(data) == self.next_step[topic]:
+                self.next_step[topic] += 1
             self.last_message = time.monotonic()
         return on_message
 
+    def complete(self) -> bool:
+        """Every per-sample topic with messages holds the run's samples up to its last."""
+        active = [self.next_step[t] for t in self.per_sample if t in self.registered]
+        return self.last_step is not None and bool(active) and min(active) > self.last_step
+
     def drain(self, executor) -> None:
-        """Take what is still in flight: spin until the graph has been quiet for a moment."""
-        while time.monotonic() - self.last_message < DRAIN_IDLE_S:
+        """Take what is still in flight: spin until DRAIN_IDLE_S after every sample of the run
+        is in (the nodes' last diagnostics follow their last samples), or until the graph has
+        been quiet for DRAIN_IDLE_S without them, and never longer than DRAIN_MAX_S (a process
+        that keeps publishing must not keep the bag open)."""
+        now = time.monotonic()
+        end, complete_at = now + DRAIN_MAX_S, None
+        while now < end:
+            if complete_at is None and self.complete():
+                complete_at = now
+            if now - (self.last_message if complete_at is None else complete_at) >= DRAIN_IDLE_S:
+                break
             executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
 
     def close(self) -> None:
         self.writer.close()

@@ -35,6 +35,13 @@ def run_files(scenario: str) -> list[Path]:
     return [Path(scenario), Path(loaded.rig.source), Path(loaded.setup.source)]
 
 
+def scenario_steps(scenario) -> int:
+    """The index of the last sample of a run of the scenario file (beam or bearing)."""
+    if profile_class(scenario).kind == "bearing":
+        return load_bearing_scenario(scenario).steps
+    return load_beam_scenario(scenario).steps
+
+
 def run_custom_data(scenario: str) -> dict[str, str]:
     return {"amb_hil_version": project_version(), "scenario": str(scenario)}
 

@@ -62,12 +62,13 @@ class StateFeedbackLoop:
     def on_estimate(self, msg) -> None:
         node, k = self.node, msg.step
         node.trace.mark("in", "state_estimate", k)
-        if not node.input_arrived(k):
-            return
-        try:
+        try:    # first: a malformed message triggers nothing, not even an answer given before
             state = checked_values(msg.state, self.states, "estimate")
         except Rejected as exc:
+            node.input_came()
             node.reject(self.INPUT_KIND, str(exc))
+            return
+        if not node.input_arrived(k):
             return
         node.took(k)
         reference = latest_change(self.reference_changes, node.next_step, k)   # skipped samples' changes too
@@ -104,13 +105,14 @@ class AxisFeedbackLoop:
         def on_message(msg) -> None:
             k = msg.step
             self.node.trace.mark("in", name, k)
-            # a re-published sample is answered again once, at its position message
-            if not self.node.input_arrived(k, complete=name == "position"):
-                return
-            try:
+            try:    # first: a malformed message triggers nothing, not even an answer given before
                 values = checked_values(getattr(msg, name), self.axes, name)
             except Rejected as exc:
+                self.node.input_came()
                 self.node.reject(self.INPUT_KIND, str(exc))
+                return
+            # a re-published sample is answered again once, at its position message
+            if not self.node.input_arrived(k, complete=name == "position"):
                 return
             sample = self.pending.get(k)
             if sample is None:

@@ -24,7 +24,7 @@ the scenario lists).
 """
 from __future__ import annotations
 
-from amb_core.beam.estimation import BeamEstimator
+from amb_core.beam.estimation import BeamEstimator, GuardedEstimator
 from amb_core.beam.sensors import measurement_vector
 from amb_core.config import ConfigError
 from amb_interfaces import msg as amb_msg
@@ -48,7 +48,8 @@ class EstimatorNode(GraphNode):
         self.last_command = self.safe_command
         self.outputs = self.profile.design.model.C.shape[0]
         self.state_names = list(self.profile.design.model.state_names)
-        self.estimator = None
+        # made at the first measurement (its initial angle), and again after a numerical fault
+        self.estimator = GuardedEstimator(self.estimator_name, self.profile.design, self.scenario.amplifier)
         self.next_step = 0              # sample to correct next
         self.predicted = False          # the filter already holds the prediction to next_step
         self.angles: dict[int, float] = {}
@@ -56,8 +57,7 @@ class EstimatorNode(GraphNode):
         self.commands: dict[int, list[float]] = {}
         self.last_command_step = -1     # step of the command the filter last predicted with
         # a filter made now and dropped loads (or, after a change of amb_core, compiles for
-        # seconds) its kernels before this node subscribes, so before the plant starts: the
-        # real one is made at the first measurement (its initial angle)
+        # seconds) its kernels before this node subscribes, so before the plant starts
         BeamEstimator(self.estimator_name, self.profile.design, self.scenario.amplifier, self.profile.design.model.y_op)
         self.pub = self.create_publisher(amb_msg.StateEstimate, self.topic("state_estimate"), GRAPH_QOS)
         self.create_subscription(amb_msg.Angle, self.topic("angle"), self.on_angle, self.input_qos)
@@ -66,11 +66,20 @@ class EstimatorNode(GraphNode):
         self.create_subscription(self.command.msg_class, self.topic(self.command.topic), self.on_command, self.input_qos)
 
     def diagnostic_values(self) -> dict[str, str]:
-        return {"estimator": self.estimator_name, "next_step": str(self.next_step)}
+        values = {"estimator": self.estimator_name, "next_step": str(self.next_step),
+                  "filter resets": str(self.estimator.resets)}
+        if self.estimator.last_fault:
+            values["last filter fault"] = self.estimator.last_fault
+        return values
 
     def accept_sensor(self, store: dict, msg, values, what: str) -> None:
         self.input_came()
         k = msg.step
+        try:    # first: a malformed message triggers nothing, not even an answer given before
+            value = values()
+        except Rejected as exc:
+            self.reject(what, str(exc))
+            return
         verdict = self.admit(k, self.next_step, what)
         if verdict == StepWindow.REPEAT:
             if not self.answer_again(k, self.pub, "duplicate samples"):
@@ -80,11 +89,11 @@ class EstimatorNode(GraphNode):
             return
         if k in store:
             self.counts[f"duplicate {what}"] += 1
-            return
-        try:
-            value = values()
-        except Rejected as exc:
-            self.reject(what, str(exc))
+            if not self.free_running and k == self.next_step and k > 0 and not self.predicted:
+                # the plant re-published the sample this node waits to predict: command k-1 was
+                # lost on its way here, so the estimate it answers goes out again (the controller
+                # answers it again)
+                self.answer_again(k - 1, self.pub, "estimates sent again for a lost command")
             return
         self.keep_pending(store, k, value)
         self.took(k)
@@ -144,12 +153,12 @@ class EstimatorNode(GraphNode):
         with the newest command and no measurement (the prediction stands for its estimate),
         and they are counted."""
         complete = [j for j in self.angles if j > self.next_step and self.sensors_ready(j)]
-        if not complete or self.estimator is None:
+        if not complete:
             return
         newest = max(complete)
         for k in range(self.next_step, newest):
             if k > 0 and not self.predicted:
-                self.estimator.predict(self.newest_command(k - 1))
+                self.estimator.predict(self.newest_command(k - 1), measured=False)
             self.estimator.skip()
             self.predicted = False
         self.counts["skipped samples"] += newest - self.next_step
@@ -174,11 +183,16 @@ class EstimatorNode(GraphNode):
             if not self.sensors_ready(k):
                 return
             y = measurement_vector(self.angles.pop(k), self.currents.pop(k, ()), self.outputs)
-            if self.estimator is None:
-                self.estimator = BeamEstimator(self.estimator_name, self.profile.design, self.scenario.amplifier, y)
             self.trace.mark("work_start", "correct", k)
             est = self.estimator.correct(y)
             self.trace.mark("work_end", "correct", k)
+            if est is None:
+                # the filter failed on this sample and restarts from the next measurement: no
+                # estimate, the expected step stays (lockstep: the plant's re-publication of k
+                # restarts it; free-running: a later sample does)
+                self.last_problem = f"filter reset: {self.estimator.last_fault}"
+                self.predicted = True
+                return
             msg = estimate_message(k, self.sample_time, self.estimator_name, self.state_names, est, *self.answer_store(k))
             self.publish(self.pub, "state_estimate", msg, k)
             self.answer_sent()

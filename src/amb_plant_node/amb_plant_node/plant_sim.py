@@ -85,6 +85,7 @@ class PlantSimNode(GraphNode):
         self.plant = self.profile.simulation()
         self.last_step = self.profile.steps
         self.step = -1                 # sample published last; -1 before the start
+        self.applied = -1              # lockstep: sample whose command was applied last
         self.started = False
         self.retries = 0
         self.last_publish = 0.0
@@ -152,7 +153,9 @@ class PlantSimNode(GraphNode):
             self.reject("commands", f"command for sample {k}, which is not published yet (newest {self.step})",
                         "future-step")
             return
-        if not self.free_running and k != self.step:
+        if not self.free_running and (k != self.step or k == self.applied):
+            # another sample's, or a second copy of the one applied (while the next sample is
+            # held for the recorder, the plant still stands at k)
             self.counts["stale or duplicate commands"] += 1
             return
         try:
@@ -168,6 +171,7 @@ class PlantSimNode(GraphNode):
             self.on_free_running_command(k, u)
             return
         self.retries = 0
+        self.applied = k
         self.trace.mark("work_start", "step", self.step)
         self.plant.step(u)
         self.trace.mark("work_end", "step", self.step)

@@ -36,6 +36,7 @@ from .topics import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, full_name
 DIAGNOSTICS_PERIOD_S = 1.0
 ACK_TIMEOUT_S = 2.0
 REPUBLISH_MEMORY = 8     # samples whose answers are kept for re-published samples
+REANSWER_INTERVAL_S = 0.02   # shortest time between two answers to re-published samples
 PENDING_LIMIT = 256      # samples whose inputs a node holds while they are incomplete
 MODES = ("lockstep", "free_running")
 
@@ -74,6 +75,7 @@ class GraphNode(Node):
         self.safe_command = list(self.profile.safe_command)
         self._answers: dict[int, object] = {}
         self._answer_objects: dict = {}
+        self._last_reanswer = -1.0
         self.turnaround = DurationWindow()
         self.trace = stage_trace(self.declare_parameter("trace_file", "").value, name)
         self.input_time = 0.0           # time.perf_counter() at the last input callback
@@ -144,10 +146,17 @@ class GraphNode(Node):
         self._answers.pop(k - REPUBLISH_MEMORY, None)
 
     def answer_again(self, k: int, publisher, counter: str) -> bool:
-        """Publish again what was sent for sample k (a re-published sample), if it is remembered."""
+        """Publish again what was sent for sample k (a re-published sample), if it is remembered.
+        At most once per REANSWER_INTERVAL_S: the plant re-publishes a sample only after its stall
+        timeout, so more copies are a flood, and a flood must not be amplified."""
         msg = self._answers.get(k)
         if msg is None:
             return False
+        now = time.monotonic()
+        if now - self._last_reanswer < REANSWER_INTERVAL_S:
+            self.counts[f"{counter} not answered (too soon)"] += 1
+            return True
+        self._last_reanswer = now
         self.counts[counter] += 1
         publisher.publish(msg)
         return True

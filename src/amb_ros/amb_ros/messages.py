@@ -3,6 +3,7 @@ message passes before it can influence an estimate or a command."""
 from __future__ import annotations
 
 import math
+import struct
 
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
@@ -68,3 +69,25 @@ def clock_message(k: int, dt: float, store: dict | None = None) -> Clock:
     msg = message(store, CLOCK_TOPIC, Clock)
     msg.clock.sec, msg.clock.nanosec = divmod(stamp_ns(k, dt), 1_000_000_000)
     return msg
+
+
+_CDR_ENDIAN = {b"\x00\x00": ">", b"\x00\x01": "<"}     # encapsulation: plain CDR, big or little endian
+
+
+def sample_step(raw: bytes) -> int | None:
+    """The `step` of a serialized amb_interfaces message (header, then uint64 step), read from
+    its CDR bytes without deserializing it; None for bytes that are not such a message.
+
+    The layout is XCDR1 as rmw_fastrtps writes it: a 4-byte encapsulation header, then from the
+    data start builtin_interfaces/Time (8 bytes), frame_id (uint32 length with its NUL, bytes),
+    padding to 8 bytes from the data start, uint64 step.
+    """
+    order = _CDR_ENDIAN.get(bytes(raw[:2]))
+    if order is None or len(raw) < 4 + 12:
+        return None
+    (length,) = struct.unpack_from(order + "I", raw, 4 + 8)
+    offset = 8 + 4 + length              # from the data start
+    offset += -offset % 8
+    if length == 0 or 4 + offset + 8 > len(raw):
+        return None
+    return struct.unpack_from(order + "Q", raw, 4 + offset)[0]

@@ -21,6 +21,11 @@ GRAPH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LATEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# The recorder's readers keep every sample until it takes it: a flood on a topic (a stray
+# publisher) cannot push the plant's samples out of its history; a reliable writer resends what
+# the reader could not take yet from its own history, which the lockstep back-pressure keeps.
+RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
 

@@ -181,10 +181,11 @@ class BeamEstimator:
         call only corrects)."""
         return self.filter.step(np.asarray(measurement, float), self._input(previous_command))
 
-    def predict(self, previous_command) -> None:
+    def predict(self, previous_command, measured: bool = True) -> None:
         """First half of `step`: propagate with the command held over the last sample (for the
-        EKFs also the gain and covariance of the coming correction, see ExtendedKalmanFilter)."""
-        self.filter.predict(self._input(previous_command))
+        EKFs also the gain and covariance of the coming correction, see ExtendedKalmanFilter;
+        measured=False before a `skip`: no gain)."""
+        self.filter.predict(self._input(previous_command), measured)
 
     def correct(self, measurement) -> Estimate:
         """Second half of `step`: correct with the measurement of this sample."""
@@ -214,3 +215,105 @@ def replay_estimator(name: str, design: BeamDesign, amplifier: AmplifierMode, me
             held = u if np.all(np.isfinite(u)) else held
         out[k] = estimator.step(y, held).state
     return out
+
+
+# a filter that predicts without measurements lets its error grow like e^{p t} at the plant's
+# fastest unstable pole p; it restarts from the next measurement once that factor would pass this
+SKIP_ERROR_GROWTH = 1e3
+MAX_SKIPPED_SAMPLES_STABLE = 100_000     # a plant without an unstable pole
+
+
+def max_skipped_samples(design: BeamDesign) -> int:
+    """The most consecutive samples a filter of `design` may go without a measurement before it
+    restarts: the n with e^{p n Ts} = SKIP_ERROR_GROWTH at the fastest unstable pole p of the
+    design model (continuous A), at least 1.
+
+    Returns
+    -------
+    int
+        Samples.
+    """
+    p = float(np.max(np.linalg.eigvals(design.model.A).real))
+    if p <= 0:
+        return MAX_SKIPPED_SAMPLES_STABLE
+    return max(1, int(np.log(SKIP_ERROR_GROWTH) / (p * design.sample_time)))
+
+
+FILTER_FAULTS = (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError, OverflowError, ValueError)
+
+
+class GuardedEstimator:
+    """A BeamEstimator that never dies of its numerics: what fails restarts the filter.
+
+    Guarantees: no call raises because of the filter's arithmetic (a covariance that is not
+    positive definite, an overflow, a non-finite result). The filter is made at the first
+    measurement (started at its angle, as the offline loop starts it) and made again, the same
+    way, at the first measurement after a reset. A reset happens when a prediction or a
+    correction raises one of FILTER_FAULTS, when a correction's state or covariance is not
+    finite, and when more than max_skipped_samples(design) consecutive samples went without a
+    measurement. Until the filter is made again, predict and skip do nothing and correct makes it.
+    A correction that fails returns None: that sample has no estimate (the controller then holds
+    its safe command, docs/topics.md). On every sample that does not fail, the arithmetic is
+    BeamEstimator's, so a run without faults equals one with BeamEstimator.
+
+    Parameters
+    ----------
+    name : str
+        Estimator name (BeamEstimator).
+    design : BeamDesign
+    amplifier : AmplifierMode
+    """
+
+    def __init__(self, name: str, design: BeamDesign, amplifier: AmplifierMode):
+        self.name, self.design, self.amplifier = name, design, amplifier
+        self.max_skipped = max_skipped_samples(design)
+        self.filter: BeamEstimator | None = None
+        self.skipped = 0               # consecutive samples without a measurement
+        self.resets = 0
+        self.last_fault = ""
+
+    @property
+    def started(self) -> bool:
+        return self.filter is not None
+
+    def reset(self, why: str) -> None:
+        self.filter, self.skipped = None, 0
+        self.resets += 1
+        self.last_fault = why
+
+    def predict(self, previous_command, measured: bool = True) -> None:
+        """BeamEstimator.predict, if the filter is running."""
+        if self.filter is None:
+            return
+        try:
+            self.filter.predict(previous_command, measured)
+        except FILTER_FAULTS as exc:
+            self.reset(f"prediction: {exc}")
+
+    def skip(self) -> None:
+        """This sample has no measurement (after predict(..., measured=False))."""
+        if self.filter is None:
+            return
+        self.skipped += 1
+        if self.skipped > self.max_skipped:
+            self.reset(f"{self.skipped} samples without a measurement (at most {self.max_skipped})")
+            return
+        try:
+            self.filter.skip()
+        except FILTER_FAULTS as exc:
+            self.reset(f"skip: {exc}")
+
+    def correct(self, measurement) -> Estimate | None:
+        """The estimate of this sample, or None if the filter failed on it (then reset)."""
+        try:
+            if self.filter is None:
+                self.filter = BeamEstimator(self.name, self.design, self.amplifier, measurement)
+            est = self.filter.correct(measurement)
+        except FILTER_FAULTS as exc:
+            self.reset(f"correction: {exc}")
+            return None
+        if not np.all(np.isfinite(est.state)) or (est.covariance is not None and not np.all(np.isfinite(est.covariance))):
+            self.reset("correction: non-finite state or covariance")
+            return None
+        self.skipped = 0
+        return est

@@ -108,9 +108,11 @@ class FluxObserver(_PredictCorrect):
         phi1, phi2 = self.fluxes
         return force_from_flux(phi2, self._area) - force_from_flux(phi1, self._area)
 
-    def predict(self, u_prev) -> None:
+    def predict(self, u_prev, measured: bool = True) -> None:
+        """The angle filter's prediction with the force of the estimated fluxes, and the limited
+        voltages the flux step of this sample uses (in `correct`, or in `skip`)."""
         self._first = False
-        self.angle.predict((self.estimated_force(),))
+        self.angle.predict((self.estimated_force(),), measured)
         self._voltages = (limited_voltage(float(u_prev[0]), self._udc), limited_voltage(float(u_prev[1]), self._udc))
 
     def flux_step(self, phi: float, gap: float, voltage: float, current: float | None) -> tuple[float, float]:

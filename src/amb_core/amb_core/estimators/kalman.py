@@ -54,9 +54,9 @@ class _PredictCorrect:
         return self.correct(y)         # clears _first
 
     def skip(self) -> None:
-        """This sample has no measurement: after its `predict`, the prediction stands for its
-        estimate and the next `predict` starts from it (a Kalman filter's missing measurement:
-        no correction, the covariance keeps growing)."""
+        """This sample has no measurement: after its `predict` (with measured=False), the
+        prediction stands for its estimate and the next `predict` starts from it (a Kalman
+        filter's missing measurement: no correction, the covariance keeps growing)."""
 
 
 @jitable
@@ -165,14 +165,16 @@ class ExtendedKalmanFilter(_PredictCorrect):
         self._covariances(self.P, self._eye, self.Qd, C, self.Rd)
         self._update = None     # _measurement_update() of the current (x, P), once computed
 
-    def predict(self, u_prev) -> None:
+    def predict(self, u_prev, measured: bool = True) -> None:
         """x[k|k-1], P[k|k-1] from x[k-1|k-1] and the command held over the sample, eqs. (17)-(18),
         and the measurement-independent half of the correction. Split from `correct` so that a
         node can predict as soon as the command is known and only correct once the measurement
-        arrives."""
+        arrives. measured=False (a sample that will be skipped): only x[k|k-1] and P[k|k-1] are
+        kept; the gain the prediction kernel yields alongside is neither checked nor used, so an
+        S that is not positive definite does not raise here."""
         self._first = False
         self.x, y_hat, self.P, K, factor, P_post, info = self._prediction(self.x, self.P, u_prev, self.Qd, self.Rd)
-        self._update = self._checked_update(y_hat, K, factor, P_post, info)
+        self._update = self._checked_update(y_hat, K, factor, P_post, info) if measured else None
 
     def _models_then_covariances(self, x, P, u, Qd, Rd):
         """The default `prediction`: the models, then the prediction_update kernel."""
@@ -214,7 +216,8 @@ class SteadyStateKalmanFilter(_PredictCorrect):
         self.x_op, self.u_op, self.y_op = (np.asarray(a, float) for a in (x_op, u_op, y_op))
         self.dx = np.asarray(x0, float) - self.x_op
 
-    def predict(self, u_prev) -> None:
+    def predict(self, u_prev, measured: bool = True) -> None:
+        """x[k|k-1] (a constant gain: nothing else depends on whether the sample is measured)."""
         self._first = False
         self.dx = self.Ad @ self.dx + self.Bd @ (np.asarray(u_prev, float) - self.u_op)
 
