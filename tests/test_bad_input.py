@@ -134,3 +134,37 @@ def test_flux_setup_with_the_wrong_number_of_weights_stops_the_process_with_stat
     proc = amb_hil("design", "--rig", RIG, "--setup", "flux", "--setups", setups)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip() == f"amb-hil: error: {setups}: flux.regulator.state_max: expected 2 numbers, got 4"
+
+
+def test_a_binary_file_as_a_scenario_gives_one_line(tmp_path):
+    path = tmp_path / "random.yaml"
+    path.write_bytes(bytes(range(256)) * 4)
+    proc = amb_hil("sim", path)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == f"amb-hil: error: {path}: <top level>: not a text file (byte 128 is not UTF-8)"
+
+
+def absolute_scenario(tmp_path, name: str, edit) -> "Path":
+    """config/scenarios/beam_voltage.yaml with absolute rig and setups paths, after `edit(doc)`."""
+    def change(doc):
+        doc["rig"], doc["setups"] = str(RIG), str(SETUPS)
+        edit(doc)
+    return edited_yaml(tmp_path, CONFIG / "scenarios" / "beam_voltage.yaml", change, name)
+
+
+def test_a_run_longer_than_the_machine_can_record_is_refused_with_one_line(tmp_path):
+    path = absolute_scenario(tmp_path, "long.yaml", lambda d: d.update(duration=1.0e9))
+    proc = amb_hil("sim", path)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    line = proc.stderr.strip()
+    assert line.startswith(f"amb-hil: error: {path}: duration: 1e+09 s is 5e+13 samples") and "GiB" in line, line
+
+
+def test_a_number_in_exponent_notation_without_a_sign_reads_as_a_number(tmp_path):
+    """YAML 1.1 (PyYAML) reads `1e0` and `2.0e-3`-like values without a dot or sign as strings."""
+    from amb_core.beam.scenario import load_beam_scenario
+    path = absolute_scenario(tmp_path, "exponent.yaml", lambda d: d.update(duration="EXPONENT"))
+    path.write_text(path.read_text().replace("duration: EXPONENT", "duration: 1e0"))
+    assert "duration: 1e0" in path.read_text()
+    assert yaml.safe_load(path.read_text())["duration"] == "1e0"      # what PyYAML makes of it
+    assert load_beam_scenario(path).duration == 1.0

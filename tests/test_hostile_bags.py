@@ -100,3 +100,95 @@ def test_an_output_path_that_is_a_link_or_an_existing_file_is_refused(tmp_path):
     linked_folder = tmp_path / "folder_link"
     linked_folder.symlink_to(tmp_path)
     assert checked_output_path(linked_folder / "new.mcap", "--out", force=False) == linked_folder / "new.mcap"
+
+
+@pytest.fixture(scope="module")
+def offline_run(tmp_path_factory):
+    """A short offline beam run recorded in the graph's bag layout."""
+    from helpers import amb_hil, short_scenario
+    tmp = tmp_path_factory.mktemp("bags")
+    scenario_file = short_scenario(tmp, "beam_voltage", duration=0.004, step_time=0.002)
+    bag = tmp / "offline.mcap"
+    proc = amb_hil("sim", scenario_file, "--estimator", "ekf_saturation", "--out", bag)
+    assert proc.returncode == 0, proc.stderr
+    return scenario_file, bag
+
+
+def copy_without(bag, out, topic):
+    """`bag` with every message of `topic` left out (attachments and custom data kept)."""
+    import yaml
+    from mcap.reader import make_reader
+    with open(bag, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        meta = [m for m in reader.iter_metadata() if m.name == "rosbag2"]
+        custom = yaml.safe_load(meta[-1].metadata["serialized_metadata"])["custom_data"]
+        with BagWriter(out, custom_data=custom) as writer:
+            f.seek(0)
+            for a in make_reader(f).iter_attachments():
+                writer.attach(a.name, a.data)
+            for channel in summary.channels.values():
+                if channel.topic != topic:
+                    writer.add_topic(channel.topic, summary.schemas[channel.schema_id].name)
+            f.seek(0)
+            for _, channel, message in make_reader(f).iter_messages():
+                if channel.topic != topic:
+                    writer.write(channel.topic, message.data, message.log_time, message.publish_time)
+
+
+def one_error_line(proc, *parts):
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    for part in parts:
+        assert part in lines[0], (part, lines[0])
+
+
+def test_a_bag_without_the_angle_names_the_missing_topic(offline_run, tmp_path):
+    from helpers import amb_hil
+    _, bag = offline_run
+    cut = tmp_path / "no_angle.mcap"
+    copy_without(bag, cut, "/amb/angle")
+    proc = amb_hil("report", cut)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert "no complete plant sample recorded (sample 0 is missing on angle)" in proc.stderr
+
+
+def test_replay_of_a_bag_without_commands_says_it_cannot(offline_run, tmp_path):
+    from helpers import amb_hil
+    _, bag = offline_run
+    cut = tmp_path / "no_command.mcap"
+    copy_without(bag, cut, "/amb/voltage_command")
+    one_error_line(amb_hil("replay", cut, "--estimator", "steady_state"), "/amb/voltage_command",
+                   "no command recorded")
+
+
+def test_report_reads_a_rosbag2_directory(offline_run, tmp_path):
+    """The layout `ros2 bag record -s mcap` writes: a directory with metadata.yaml and the .mcap."""
+    import shutil
+    from helpers import amb_hil
+    _, bag = offline_run
+    folder = tmp_path / "rosbag2_run"
+    folder.mkdir()
+    shutil.copy(bag, folder / "rosbag2_run_0.mcap")
+    (folder / "metadata.yaml").write_text("rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n")
+    direct, listed = amb_hil("report", bag), amb_hil("report", folder)
+    assert listed.returncode == 0 == direct.returncode, listed.stderr
+    rows = [line for line in direct.stdout.splitlines() if line.startswith("ekf_saturation ")]
+    assert rows and rows == [line for line in listed.stdout.splitlines() if line.startswith("ekf_saturation ")]
+
+
+def test_sim_refuses_an_output_through_a_link_and_an_existing_bag(offline_run, tmp_path):
+    from helpers import amb_hil
+    scenario_file, _ = offline_run
+    target = tmp_path / "precious.txt"
+    target.write_text("keep\n")
+    link = tmp_path / "link.mcap"
+    link.symlink_to(target)
+    one_error_line(amb_hil("sim", scenario_file, "--estimator", "steady_state", "--out", link), "--out", "symbolic link")
+    assert target.read_text() == "keep\n"
+    existing = tmp_path / "existing.mcap"
+    existing.write_bytes(b"an earlier run")
+    one_error_line(amb_hil("sim", scenario_file, "--estimator", "steady_state", "--out", existing), "give --force")
+    assert existing.read_bytes() == b"an earlier run"
+    forced = amb_hil("sim", scenario_file, "--estimator", "steady_state", "--out", existing, "--force")
+    assert forced.returncode == 0 and existing.stat().st_size > 1000

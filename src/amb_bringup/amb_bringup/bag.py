@@ -50,6 +50,9 @@ _INT64_MAX = 2**63 - 1
 _NS_PER_S = 1_000_000_000
 # mcap's C++ writer default chunk size (rosbag2 does not change it unless configured).
 _CHUNK_SIZE = 768 * 1024
+# A chunk is handed to the operating system once its first message is this old (or it is full),
+# so a writer that is killed loses at most about this much of its recording.
+MAX_UNWRITTEN_S = 1.0
 _MAX_DEFINITION_DEPTH = 50
 
 # ---------------------------------------------------------------------------------------------
@@ -298,7 +301,10 @@ class BagWriter:
             bag.write("/amb/angle", raw_cdr_bytes, log_time_ns=receive_ns, publish_time_ns=send_ns)
             bag.attach("config.yaml", text.encode())
 
-    Thread-safe (one lock). ``close`` writes the final 'rosbag2' metadata record and the summary;
+    Thread-safe (one lock). Every chunk reaches the operating system within MAX_UNWRITTEN_S of
+    its first message (with `flush_due` called from a timer while messages pause), so a killed
+    writer leaves a file readable up to there (amb_bringup.bag_recovery). ``close`` writes the
+    final 'rosbag2' metadata record and the summary;
     it can be called more than once.
     """
 
@@ -320,6 +326,7 @@ class BagWriter:
         self._start_ns: int | None = None
         self._end_ns: int | None = None
         self._closed = False
+        self._unwritten_since: float | None = None    # time.monotonic() of the oldest message not written out
         self._path.parent.mkdir(parents=True, exist_ok=True)
         self._stream = open(self._path, "wb")
         try:
@@ -405,6 +412,22 @@ class BagWriter:
             t.count += 1
             self._start_ns = log_time_ns if self._start_ns is None else min(self._start_ns, log_time_ns)
             self._end_ns = log_time_ns if self._end_ns is None else max(self._end_ns, log_time_ns)
+            if self._unwritten_since is None:
+                self._unwritten_since = time.monotonic()
+            self._flush_due()
+
+    def flush_due(self) -> None:
+        """Hand the chunk in progress to the operating system if its first message is
+        MAX_UNWRITTEN_S old; for a caller's timer, so that a pause in the messages does not keep
+        the last ones in memory."""
+        with self._lock:
+            if not self._closed:
+                self._flush_due()
+
+    def _flush_due(self) -> None:
+        if self._unwritten_since is not None and time.monotonic() - self._unwritten_since >= MAX_UNWRITTEN_S:
+            self._writer.flush()        # closes the chunk, writes it and its index, flushes the file
+            self._unwritten_since = None
 
     def attach(self, name: str, data: bytes, media_type: str = "application/yaml") -> None:
         """Add an MCAP Attachment record (e.g. the run configuration file)."""

@@ -9,11 +9,15 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
+
 from amb_core.beam.design import design_beam
 from amb_core.beam.estimation import replay_estimator
 from amb_core.beam.metrics import beam_metrics
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
+from amb_ros.beam_messages import command_spec
+from amb_ros.topics import DEFAULT_NAMESPACE, full_name
 
 from .bag_report import BAG_READ_ERRORS, restored_run
 from .bag_runs import bag_to_run, last_diagnostics
@@ -22,7 +26,7 @@ from .tables import format_table
 
 def main(args) -> int:
     bag = Path(args.bag)
-    with restored_run(bag) as (scenario_file, recorded):
+    with restored_run(bag) as (bag, scenario_file, recorded):
         if recorded is None:
             raise ConfigError(str(bag), "BAG", "a bearing run: its controllers observe what they need themselves, "
                                                "there is no estimator to replay")
@@ -35,6 +39,10 @@ def main(args) -> int:
             free_running = last_diagnostics(bag, "plant_sim").get("mode") == "free_running"
         except BAG_READ_ERRORS as exc:
             raise ConfigError(str(bag), "BAG", f"cannot read the run back ({exc})") from None
+        if np.all(np.isnan(run.command)):
+            topic = full_name(DEFAULT_NAMESPACE, command_spec(scenario.amplifier).topic)
+            raise ConfigError(str(args.bag), topic, "no command recorded: an estimator cannot be replayed without the "
+                                                    "commands the plant was given")
     runs = [run] + [dataclasses.replace(run, estimator=f"{name} (replay)",
                                         estimate=replay_estimator(name, design, scenario.amplifier, run.measurement,
                                                                   run.command))

@@ -23,6 +23,7 @@ from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_ros.profiles import profile_class
 from amb_ros.topics import DEFAULT_NAMESPACE, ESTIMATE_TOPIC, full_name
 
+from .bag_recovery import readable_bag
 from .bag_runs import bag_to_axis_runs, bag_to_run, last_diagnostics
 from .loop_report import format_loop_timing
 from .safe_files import CONFIG_PREFIX, config_file_name, write_new_file
@@ -45,22 +46,30 @@ def print_loop_timing(bag: Path, has_estimator: bool) -> None:
     print(format_loop_timing(plant, estimator, controller) + "\n")
 
 
-def report_bag(bag: Path, scenario_file: Path, estimator: str | None, plot: str | None, failure: str = "") -> int:
+def report_bag(bag: Path, scenario_file: Path, estimator: str | None, plot: str | None, failure: str = "",
+               shown: Path | None = None) -> int:
     """Loop timing (free-running), metrics table and plot of the run in `bag`, a run of
-    `scenario_file` (estimator None: a bearing scenario, no estimator node). 1 if the run failed
-    or cannot be read back."""
+    `scenario_file` (estimator None: a bearing scenario, no estimator node), named `shown` (by
+    default `bag`: another name when `bag` is a recovered copy). 1 if the run failed or cannot
+    be read back."""
     print_loop_timing(bag, estimator is not None)
     try:
         if estimator is None:
-            samples = report_bearing(bag, load_bearing_scenario(scenario_file), plot, failure)
+            scenario = load_bearing_scenario(scenario_file)
+            samples = report_bearing(bag, scenario, plot, failure)
         else:
-            samples = report_beam(bag, load_beam_scenario(scenario_file), estimator, plot, failure)
+            scenario = load_beam_scenario(scenario_file)
+            samples = report_beam(bag, scenario, estimator, plot, failure)
     except BAG_READ_ERRORS as exc:
         print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)
         return 1
+    if samples < scenario.steps + 1:
+        print(f"amb-hil: warning: the bag holds samples 0-{samples - 1} completely, of 0-{scenario.steps}: the "
+              f"metrics are of those {samples} ({scenario.steps + 1 - samples} not recorded: the run ended early, the "
+              f"recorder lost them, or the bag was cut short)", file=sys.stderr)
     if plot:
         print(f"\nplot written to {plot}")
-    print(f"\nbag: {bag} ({samples} samples)")
+    print(f"\nbag: {shown or bag} ({samples} samples)")
     return 1 if failure else 0
 
 
@@ -151,21 +160,20 @@ def recorded_estimator(bag: Path) -> str:
 
 @contextmanager
 def restored_run(bag: Path):
-    """(scenario file restored from the bag in a temporary directory, the recorded estimator or
-    None for a scenario without an estimator node), for the block; bad input is a ConfigError."""
-    if not bag.is_file():
-        raise ConfigError(str(bag), "BAG", "no such file")
-    with tempfile.TemporaryDirectory() as tmp:
+    """(the bag as a file every reader opens (amb_bringup.bag_recovery.readable_bag: a recovered
+    copy if it was not closed; the .mcap of a rosbag2 directory), the scenario file restored
+    from it in a temporary directory, the recorded estimator or None for a scenario without an
+    estimator node), for the block; bad input is a ConfigError."""
+    with readable_bag(bag) as readable, tempfile.TemporaryDirectory() as tmp:
         try:
-            scenario_file = restore_scenario(bag, Path(tmp))
-            estimator = recorded_estimator(bag) if profile_class(scenario_file).uses_estimator else None
+            scenario_file = restore_scenario(readable, Path(tmp))
+            estimator = recorded_estimator(readable) if profile_class(scenario_file).uses_estimator else None
         except BAG_READ_ERRORS as exc:
             raise ConfigError(str(bag), "BAG", f"not a readable MCAP file ({exc})") from None
-        yield scenario_file, estimator
+        yield readable, scenario_file, estimator
 
 
 def main(args) -> int:
     """`amb-hil report BAG [--plot PNG]`."""
-    bag = Path(args.bag)
-    with restored_run(bag) as (scenario_file, estimator):
-        return report_bag(bag, scenario_file, estimator, args.plot)
+    with restored_run(Path(args.bag)) as (bag, scenario_file, estimator):
+        return report_bag(bag, scenario_file, estimator, args.plot, shown=Path(args.bag))

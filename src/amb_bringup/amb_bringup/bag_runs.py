@@ -46,17 +46,26 @@ def last_diagnostics(path: str | Path, node: str) -> dict[str, str]:
     return last
 
 
+def recorded_samples(path, data: dict[str, dict[int, object]], plant_topics) -> int:
+    """How many samples from 0 on the bag holds completely (every plant topic): a run read back
+    is that prefix; what follows the first missing sample is left out (the report states it)."""
+    n = 0
+    while all(n in data[t] for t in plant_topics):
+        n += 1
+    if n == 0:
+        raise ValueError(f"{path}: no complete plant sample recorded (sample 0 is missing on "
+                         f"{', '.join(t for t in plant_topics if 0 not in data[t])})")
+    return n
+
+
 def bag_to_run(path, scenario: BeamScenario, design: BeamDesign, estimator: str,
                namespace: str = DEFAULT_NAMESPACE, failure: str = "") -> BeamRun:
     cmd = command_spec(scenario.amplifier).topic
     topics = {k: full_name(namespace, k) for k in (*SENSOR_TOPICS, ESTIMATE_TOPIC[0], cmd)}
     data = read_by_step(path, topics)
     commands = data[cmd]
-    steps = sorted(data["sim/true_state"])
-    n = len(steps)
-    if steps != list(range(n)) or not all(set(steps) <= set(data[t]) for t in ("angle", "current", "flux_density", "voltage")):
-        raise ValueError(f"{path}: plant samples missing from the recording (have {n}, "
-                         f"last step {steps[-1] if steps else None})")
+    n = recorded_samples(path, data, ("sim/true_state", "angle", "current", "flux_density", "voltage"))
+    steps = range(n)
     n_y = design.model.C.shape[0]
     field = command_spec(scenario.amplifier).field
     truth = np.array([data["sim/true_state"][k].state for k in steps])
@@ -82,11 +91,8 @@ def bag_to_axis_runs(path, scenario: BearingScenario, namespace: str = DEFAULT_N
     """One AxisRun per axis of a bearing scenario (axis i is entry i of every array)."""
     topics = {k: full_name(namespace, k) for k in (*BEARING_SENSOR_TOPICS, "voltage_command")}
     data = read_by_step(path, topics)
-    steps = sorted(data["sim/true_state"])
-    n = len(steps)
-    if steps != list(range(n)) or not all(set(steps) <= set(data[t]) for t in BEARING_SENSOR_TOPICS):
-        raise ValueError(f"{path}: plant samples missing from the recording (have {n}, "
-                         f"last step {steps[-1] if steps else None})")
+    n = recorded_samples(path, data, tuple(BEARING_SENSOR_TOPICS))
+    steps = range(n)
     width = len(AXIS_STATE_NAMES)
     truth = np.array([data["sim/true_state"][k].state for k in steps])
     command = np.full((n, len(scenario.axes)), np.nan)   # NaN where a free-running sample got none

@@ -10,6 +10,7 @@ from amb_core.hybrid.closed_loop import AxisRun, run_rotor
 from amb_core.hybrid.metrics import HIGH_FREQUENCY_HZ, AxisMetrics, axis_metrics
 from amb_core.hybrid.scenario import BearingScenario, load_bearing_scenario
 
+from .safe_files import checked_output_path
 from .offline_bag import BearingOfflineRecorder
 from .sim_report import Progress
 from .tables import format_table
@@ -80,6 +81,8 @@ def report(args, scenario: BearingScenario, controllers: list[str] | None, title
 
 
 def sim_main(args, path: str) -> int:
+    if args.out:
+        checked_output_path(Path(args.out), "--out", args.force)
     return report(args, load_bearing_scenario(path), None, "each axis with its configured controller", args.out)
 
 

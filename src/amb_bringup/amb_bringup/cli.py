@@ -36,7 +36,7 @@ def cmd_demo(args) -> int:
     # the demo is a `run` with its options given: every other option of `run` keeps its default
     run_args = build_parser().parse_args(["run", str(scenario_file(DEMO_SCENARIO)), "--estimator", "ekf_saturation",
                                           "--out", args.out or str(Path("runs") / "demo.mcap"),
-                                          "--plot", args.plot or str(Path("runs") / "demo.png")])
+                                          "--plot", args.plot or str(Path("runs") / "demo.png"), "--force"])
     return graph_run.main(run_args)
 
 
@@ -53,6 +53,11 @@ def cmd_report(args) -> int:
 def cmd_replay(args) -> int:
     from . import bag_replay
     return bag_replay.main(args)
+
+
+def cmd_recover(args) -> int:
+    from . import bag_recovery
+    return bag_recovery.main(args)
 
 
 def cmd_params(args) -> int:
@@ -116,6 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--estimator", action="append", help="run only this estimator (repeatable)")
     s.add_argument("--plot", help="write a PNG of angle and coil currents over time")
     s.add_argument("--out", help="record the run to this .mcap, as `run` does (one per estimator: <stem>_<estimator>.mcap)")
+    s.add_argument("--force", action="store_true", help="overwrite an existing bag")
     s.add_argument("--json", action="store_true", help="print JSON instead of tables")
     s.set_defaults(func=cmd_sim)
 
@@ -130,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     g = sub.add_parser("run", help="run a scenario as a ROS 2 node graph, recorded to MCAP; metrics from the bag")
     add_graph_options(g)
     g.add_argument("--out", help="bag path (default runs/<scenario>.mcap)")
+    g.add_argument("--force", action="store_true", help="overwrite an existing bag")
     g.add_argument("--plot", help="write a PNG of the recorded run")
     g.add_argument("--trace", metavar="DIR", help="the nodes write their stage marks to DIR; print where each "
                                                   "sample's time went (hops, publishes, computation, period)")
@@ -148,6 +155,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="estimator to replay (repeatable; the recorded one too, to check the replay)")
     rr.add_argument("--plot", help="write a PNG of every estimator's error against the true state over time")
     rr.set_defaults(func=cmd_replay)
+
+    rc = sub.add_parser("recover", help="a finalized copy of a bag that was not closed (its recorder died, or it was "
+                                         "cut short): everything up to its last complete record")
+    rc.add_argument("bag", help="the .mcap (or a rosbag2 directory)")
+    rc.add_argument("-o", "--out", help="the copy (default BAG.recovered.mcap beside it)")
+    rc.add_argument("--force", action="store_true", help="overwrite the copy if it exists")
+    rc.set_defaults(func=cmd_recover)
 
     q = sub.add_parser("params", help="write the ROS 2 parameters file of a scenario's nodes (for ros2 run)")
     add_graph_options(q)

@@ -31,10 +31,12 @@ from amb_ros.profiles import profile_class
 from amb_ros.scheduling import realtime_priority_problem, recorder_niceness, supervisor_priority, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
 
+from .bag_recovery import readable_bag
 from .bag_report import report_bag
 from .cli_paths import repo_root
 from .domains import lease_domain
 from .run_config import scenario_steps
+from .safe_files import checked_output_path
 from .supervision import LOCKSTEP_STALL_S, GraphWatch, free_running_deadline
 from .stage_report import format_stages, late_samples, load_traces, stages, trace_file
 
@@ -77,7 +79,9 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
     polls the clock for this long before each tick. trace_dir: the plant, estimator and
     controller write their stage marks there (<node>.trace.json, amb_bringup.stage_report)."""
     mode = "lockstep" if rate_hz is None else "free_running"
-    plant = {"wait_for_subscribers": 2 if record else 1, "mode": mode, "wait_for_recorder": record,
+    nodes = ["controller"] + (["estimator"] if estimator else []) + (["recorder"] if record else [])
+    plant = {"wait_for_subscribers": 2 if record else 1, "wait_for_nodes": ",".join(nodes), "mode": mode,
+             "wait_for_recorder": record,
              "max_recorder_lag": RECORDER_LAG if record and rate_hz is None else 0}
     controller = {"mode": mode}
     estimator_params = {"estimator": estimator, "mode": mode}
@@ -86,7 +90,8 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
         if trace_dir is not None:
             node["trace_file"] = str(trace_file(trace_dir, name).resolve())
     if rate_hz is not None:
-        plant["rate_hz"] = float(rate_hz)
+        for node in (plant, controller, estimator_params):    # the estimator and controller bound steps by it
+            node["rate_hz"] = float(rate_hz)
         plant["tick_spin"] = float(tick_spin)
         plant["max_command_age"] = STALE_SAMPLES
         controller["estimate_timeout"] = STALE_SAMPLES / float(rate_hz)
@@ -287,7 +292,7 @@ def graph_arguments(args):
 
 def params_main(args) -> int:
     scenario_file, scenario, estimator = graph_arguments(args)
-    out = Path(args.out or f"runs/{scenario.name}.params.yaml")
+    out = checked_output_path(Path(args.out or f"runs/{scenario.name}.params.yaml"), "--out", force=True)
     write_params(out, scenario_file, estimator or "", out.with_suffix("").with_suffix(".mcap"), record=False,
                  rate_hz=args.free_running, realtime_priority=args.realtime_priority, tick_spin=args.tick_spin)
     print(out)
@@ -296,7 +301,8 @@ def params_main(args) -> int:
 
 def main(args) -> int:
     scenario_file, scenario, estimator = graph_arguments(args)
-    bag = Path(args.out or f"runs/{scenario.name}.mcap")
+    bag = checked_output_path(Path(args.out or f"runs/{scenario.name}.mcap"), "--out", args.force)
+    checked_output_path(bag.with_suffix(".params.yaml"), "--out (its parameters file)", force=True)
     mode = "lockstep" if args.free_running is None else f"free-running at {args.free_running:g} Hz"
     print(f"running {scenario.name} as a node graph ({estimator or 'no estimator node'}, {mode}), recording to {bag}",
           file=sys.stderr, flush=True)
@@ -317,4 +323,5 @@ def main(args) -> int:
         if late:
             print(f"where the {len(late)} samples whose command missed the next tick lost the time:\n"
                   f"{format_stages(stages(traces, only=late))}\n")
-    return report_bag(bag, scenario_file, estimator, args.plot, failure)
+    with readable_bag(bag) as readable:
+        return report_bag(readable, scenario_file, estimator, args.plot, failure, shown=bag)

@@ -77,7 +77,7 @@ class RecorderNode(Node):
         self.command_topics = {full_name(namespace, t) for t in COMMAND_TOPICS}
         self._ready = False
         self.progress_pub = self.create_publisher(Int64, full_name(namespace, RECORDER_PROGRESS_TOPIC), GRAPH_QOS)
-        self.create_timer(PROGRESS_PERIOD_S, self.publish_progress)
+        self.create_timer(PROGRESS_PERIOD_S, self.on_timer)
 
     def set_scheduling(self) -> None:
         """Called once the executor (and every middleware thread) exists."""
@@ -92,6 +92,10 @@ class RecorderNode(Node):
         found = {t for t in self.per_sample if self.count_publishers(t) > 0}
         self._ready = (set(self.per_sample) - self.command_topics) <= found and bool(found & self.command_topics)
         return self._ready
+
+    def on_timer(self) -> None:
+        self.writer.flush_due()
+        self.publish_progress()
 
     def publish_progress(self) -> None:
         """-2 until every publisher is discovered, then the last sample written on every

@@ -14,6 +14,7 @@ from amb_core.beam.metrics import beam_metrics
 from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError, load_yaml
 
+from .safe_files import checked_output_path
 from .tables import format_table
 
 METRIC_COLUMNS = [
@@ -52,11 +53,13 @@ def bag_path(out: str | None, estimator: str, several: bool) -> Path | None:
     return p.with_name(f"{p.stem}_{estimator}{p.suffix}") if several else p
 
 
-def run_scenario(path: str, only: list[str] | None, out: str | None = None):
+def run_scenario(path: str, only: list[str] | None, out: str | None = None, force: bool = False):
     scenario = load_beam_scenario(path)
     names = list(only) if only else list(scenario.estimators)
     for name in names:
         scenario.require_estimator(name, "--estimator")
+        if out:     # every bag checked before the first run starts
+            checked_output_path(bag_path(out, name, len(names) > 1), "--out", force)
     design = design_beam(scenario.rig, scenario.setup)
     runs = []
     for name in names:
@@ -98,7 +101,7 @@ def main(args) -> int:
     if out and len(args.scenario) > 1:
         raise ConfigError(args.scenario[1], "", "--out records one scenario; give one scenario file")
     for path in args.scenario:
-        scenario, design, runs = run_scenario(path, args.estimator, out)
+        scenario, design, runs = run_scenario(path, args.estimator, out, args.force)
         metrics = [beam_metrics(r) for r in runs]
         warnings = stability_warnings(design, scenario.amplifier)
         results.append({"scenario": scenario.name, "file": str(path), "setup": scenario.setup.name,

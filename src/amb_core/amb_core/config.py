@@ -7,6 +7,8 @@ before anything is simulated or sent to an amplifier.
 from __future__ import annotations
 
 import math
+import os
+import re
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -14,6 +16,10 @@ import yaml
 
 
 EXIT_CONFIG = 2    # exit status of a command or node stopped by a ConfigError
+MAX_CONFIG_BYTES = 1024 * 1024
+# What a run keeps per sample, at most: its messages in the bag and the arrays a report reads
+# back from it (the beam's seven topics, the five-axis rotor's six).
+BYTES_PER_SAMPLE = 4096
 
 
 class ConfigError(Exception):
@@ -104,8 +110,15 @@ class Section:
         return value if value.is_absolute() else (Path(self.file).parent / value)
 
 
+# YAML 1.1 (PyYAML) reads a float in exponent notation without a dot or an exponent sign, such
+# as 1e9 or 1.0e9, as a string; YAML 1.2 and every user read it as a number
+_EXPONENT_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
 def check_number(value: Any, make_error, name: str, *, positive: bool = False,
                  nonnegative: bool = False) -> float:
+    if isinstance(value, str) and _EXPONENT_FLOAT.fullmatch(value.strip()):
+        value = float(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise make_error(name, f"expected a number, got {value!r}")
     value = float(value)
@@ -122,9 +135,13 @@ def load_yaml(path: str | Path) -> Section:
     """Parse a YAML file whose top level is a mapping."""
     path = Path(path)
     try:
-        text = path.read_text()
+        if path.stat().st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(path, "", f"larger than {MAX_CONFIG_BYTES // 1024} KiB: not a configuration file")
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(path, "", f"cannot read file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(path, "", f"not a text file (byte {exc.start} is not UTF-8)") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -134,3 +151,21 @@ def load_yaml(path: str | Path) -> Section:
     if data is None:
         raise ConfigError(path, "", "file is empty")
     return Section(data, path)
+
+
+def check_run_length(section: "Section", name: str, duration: float, sample_time: float) -> int:
+    """The number of samples of a run of `duration` [s] at `sample_time` [s], if this machine can
+    hold what the run records (BYTES_PER_SAMPLE each, within half its memory).
+
+    Raises
+    ------
+    ConfigError
+        Naming the key `name` of `section`, with the samples and the memory they would need.
+    """
+    samples = duration / sample_time
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if samples * BYTES_PER_SAMPLE > memory / 2:
+        raise section.error(name, f"{duration:g} s is {samples:.3g} samples of {sample_time:g} s; recording them takes "
+                                  f"about {samples * BYTES_PER_SAMPLE / 2**30:.3g} GiB, more than half of this "
+                                  f"machine's {memory / 2**30:.3g} GiB")
+    return int(round(samples))

@@ -37,6 +37,8 @@ Parameters (besides those of every graph node, amb_ros.graph_node): rate_hz, tic
 poll the clock for this long before each tick instead of sleeping), max_command_age [samples]
 (free-running, 0 = no limit), stall_timeout [s],
 max_stall_retries, wait_for_subscribers (subscribers of /amb/angle, or /amb/position, to wait for before sample 0),
+wait_for_nodes (comma-separated names of nodes that must subscribe to that topic or publish the
+command before sample 0; empty = any),
 publish_clock, wait_for_recorder, max_recorder_lag (samples, 0 = no recorder back-pressure).
 """
 from __future__ import annotations
@@ -61,6 +63,7 @@ from amb_ros.topics import CLOCK_TOPIC, RECORDER_PROGRESS_TOPIC
 
 EXIT_STALLED = 3
 PROGRESS_PERIOD_S = 2.0
+RECORDER_DRAIN_S = 10.0
 
 
 class PlantSimNode(GraphNode):
@@ -76,6 +79,8 @@ class PlantSimNode(GraphNode):
         self.stall_timeout = self.declare_parameter("stall_timeout", 0.2).value
         self.max_retries = self.declare_parameter("max_stall_retries", 25).value
         self.wait_for = self.declare_parameter("wait_for_subscribers", 1).value
+        self.wait_for_nodes = {n.strip() for n in str(self.declare_parameter("wait_for_nodes", "").value).split(",")
+                               if n.strip()}
         self.publish_clock = self.declare_parameter("publish_clock", True).value
         self.max_recorder_lag = int(self.declare_parameter("max_recorder_lag", 0).value)
         self.wait_for_recorder = bool(self.declare_parameter("wait_for_recorder", False).value)
@@ -121,9 +126,20 @@ class PlantSimNode(GraphNode):
         return values
 
     def graph_ready(self) -> bool:
-        return (self.pubs[self.profile.first_sensor_topic].get_subscription_count() >= self.wait_for
+        """Sample 0 may go out: enough subscribers of the first sensor topic, a command publisher,
+        the recorder ready if waited for, and every node named in `wait_for_nodes` subscribed to
+        the first sensor topic or publishing the command (so that a stray subscriber or publisher
+        on the domain cannot start the run before the graph's own nodes are there)."""
+        first = self.topic(self.profile.first_sensor_topic)
+        if not (self.pubs[self.profile.first_sensor_topic].get_subscription_count() >= self.wait_for
                 and self.count_publishers(self.command_topic) >= 1
-                and (not self.wait_for_recorder or self.recorder_progress >= -1))
+                and (not self.wait_for_recorder or self.recorder_progress >= -1)):
+            return False
+        if not self.wait_for_nodes:
+            return True
+        present = ({i.node_name for i in self.get_subscriptions_info_by_topic(first)}
+                   | {i.node_name for i in self.get_publishers_info_by_topic(self.command_topic)})
+        return self.wait_for_nodes <= present
 
     def publish_sample(self, k: int) -> None:
         """Publish the messages of sample k as they are built (the estimator's or controller's inputs first),
@@ -203,6 +219,10 @@ class PlantSimNode(GraphNode):
         self.samples_per_s = self.last_step / wall if wall > 0 else float("nan")
         self.get_logger().info(f"run complete: {self.last_step + 1} samples, {self.last_step} of them in {wall:.2f} s "
                                f"after sample 0 was answered ({self.samples_per_s:.0f} samples/s)")
+        if self.counts["holds for the recorder"]:
+            self.get_logger().info(f"held the next sample {self.counts['holds for the recorder']} times for the "
+                                   f"recorder; {self.counts['recorder back-pressure timeouts']} of the holds went on "
+                                   f"after {self.stall_timeout:g} s without it catching up")
         self.finish(0)
 
     def on_free_running_command(self, step: int, u: list[float]) -> None:
@@ -237,9 +257,7 @@ class PlantSimNode(GraphNode):
             # a recorder that stopped counting (it lost a sample, or died) must not stall the run:
             # go on after one stall timeout and say so; the bag check will show what is missing
             if time.monotonic() - self.held_since > self.stall_timeout:
-                self.counts["recorder back-pressure timeouts"] += 1
-                self.get_logger().warning(f"recorder at sample {self.recorder_progress}, "
-                                          f"{self.held - self.recorder_progress} behind: going on")
+                self.counts["recorder back-pressure timeouts"] += 1      # said once, at the end
                 self.release_held()
             return
         if self.ticker is not None or time.monotonic() - self.last_publish < self.stall_timeout:
@@ -288,6 +306,19 @@ class PlantSimNode(GraphNode):
             self.publish_sample(self.step + 1)
             self.answer_sent(tick_start)
             self.report_progress()
+
+    def drain(self, executor) -> None:
+        """After a complete run with a recorder waited for: first wait (at most RECORDER_DRAIN_S)
+        until the recorder has every sample, since what it has not taken yet leaves with this
+        process's writers; then the acknowledgements of every node (GraphNode.drain)."""
+        if self.wait_for_recorder and self.exit_code == 0:
+            deadline = time.monotonic() + RECORDER_DRAIN_S
+            while self.recorder_progress < self.last_step and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            if self.recorder_progress < self.last_step:
+                self.get_logger().warning(f"the recorder is at sample {self.recorder_progress} of {self.last_step} "
+                                          f"after {RECORDER_DRAIN_S:g} s; the bag lacks the rest")
+        super().drain(executor)
 
     def close(self) -> None:
         self.exit_code = self.exit_code if self.exit_code is not None else 0

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..amplifier import AmplifierMode
-from ..config import ConfigError, Section, load_yaml
+from ..config import ConfigError, Section, check_run_length, load_yaml
 from .design import BeamSetup, load_setup
 from .estimation import ALL_ESTIMATORS, estimators_for
 from .linear import amplifier_of
@@ -87,6 +87,7 @@ def load_beam_scenario(path: str | Path) -> BeamScenario:
             raise ConfigError(top.file, f"estimators[{i}]", f"{name} belongs to flux control; setup {setup.name} is "
                                                            f"configuration {setup.configuration}")
     duration = top.number("duration", positive=True)
+    check_run_length(top, "duration", duration, setup.sample_time)
     test = top.section("test")
     initial = test.number("initial_angle_fraction") * rig.touchdown_angle
     if abs(initial) > rig.touchdown_angle:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..config import ConfigError, Section, load_yaml
+from ..config import ConfigError, Section, check_run_length, load_yaml
 from .rig import BearingAxis, BearingRig, load_bearing_rig
 from .sensors import SensorNoise
 from .setups import ControllerSetup, design_axis_controller, load_controller_setups
@@ -63,6 +63,7 @@ def load_bearing_scenario(path: str | Path) -> BearingScenario:
     top.text("kind", choices={"bearing_test"})
     sample_time = top.number("sample_time", positive=True)
     duration = top.number("duration", positive=True)
+    check_run_length(top, "duration", duration, sample_time)
     setups = load_controller_setups(top.path_value("setups"))
     rigs: dict[Path, BearingRig] = {}
     axes = []
