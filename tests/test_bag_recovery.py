@@ -61,8 +61,9 @@ def test_report_reads_a_bag_cut_short_up_to_its_last_complete_record(offline_bag
     assert proc.returncode == 0, proc.stderr
     assert f"{cut} was not closed" in proc.stderr and "holds samples 0-" in proc.stderr
     samples = reported_samples(proc.stdout, cut)
-    # the samples lie evenly through the file: about `share` of them survive, less one chunk
-    assert (share - 0.2) * (steps + 1) < samples < share * (steps + 1)
+    # the samples lie evenly through the file (attachments ahead, the summary behind them): about
+    # `share` of them survive, less the chunk cut through; never all
+    assert (share - 0.2) * (steps + 1) < samples < min(share + 0.1, 1.0) * (steps + 1)
     # `recover` writes the finalized copy; its samples are the whole bag's, byte for byte as decoded
     recovered = tmp_path / "recovered.mcap"
     rec = amb_hil("recover", cut, "-o", recovered)

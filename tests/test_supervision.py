@@ -50,13 +50,14 @@ def ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-STOPS = {"SIGINT": (signal.SIGINT, None), "SIGHUP": (signal.SIGHUP, None),
-         "SIGTERM, SIGINT ignored": (signal.SIGTERM, signal.SIGINT)}
+# SIGINT takes the path of SIGHUP (amb_bringup.graph_run.stop_on_signals); the second case shows
+# that an ignored SIGINT stays ignored
+STOPS = {"SIGHUP": (signal.SIGHUP, None), "SIGTERM, SIGINT ignored": (signal.SIGTERM, signal.SIGINT)}
 
 
 @pytest.mark.parametrize("label", list(STOPS))
 def test_a_signal_stops_every_node_and_leaves_a_closed_readable_bag(tmp_path, label):
-    """SIGINT, SIGHUP and SIGTERM stop the run as Ctrl-C does: every node ends, the recorder
+    """SIGHUP and SIGTERM stop the run as Ctrl-C does: every node ends, the recorder
     closes its bag (a summary section: written at close only), the exit status is 128 + the
     signal. A run started with SIGINT ignored (a script's background job) keeps ignoring it and
     still stops on SIGTERM."""

@@ -21,7 +21,7 @@ from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_ros.profiles import profile_class
-from amb_ros.topics import DEFAULT_NAMESPACE, ESTIMATE_TOPIC, full_name
+from amb_ros.topics import COMMAND_TOPICS, DEFAULT_NAMESPACE, ESTIMATE_TOPIC, full_name
 
 from .bag_recovery import readable_bag
 from .bag_runs import bag_to_axis_runs, bag_to_run, last_diagnostics
@@ -46,6 +46,21 @@ def print_loop_timing(bag: Path, has_estimator: bool) -> None:
     print(format_loop_timing(plant, estimator, controller) + "\n")
 
 
+def print_recorder_loss(bag: Path) -> None:
+    """One warning line per plant topic on which the recorder says samples are missing (its
+    last diagnostics in the bag; none in bags of other recorders). The estimate and command
+    topics are left out: a free-running loop skips samples there by design."""
+    try:
+        recorder = last_diagnostics(bag, "recorder")
+    except BAG_READ_ERRORS:
+        return
+    answers = {full_name(DEFAULT_NAMESPACE, t) for t in (ESTIMATE_TOPIC[0], *COMMAND_TOPICS)}
+    for key, value in recorder.items():
+        if key.startswith("samples missing ") and value != "0" and key[len("samples missing "):] not in answers:
+            print(f"amb-hil: warning: the recorder has no message for {value} samples of "
+                  f"{key[len('samples missing '):]}", file=sys.stderr)
+
+
 def report_bag(bag: Path, scenario_file: Path, estimator: str | None, plot: str | None, failure: str = "",
                shown: Path | None = None) -> int:
     """Loop timing (free-running), metrics table and plot of the run in `bag`, a run of
@@ -63,6 +78,7 @@ def report_bag(bag: Path, scenario_file: Path, estimator: str | None, plot: str 
     except BAG_READ_ERRORS as exc:
         print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)
         return 1
+    print_recorder_loss(bag)
     if samples < scenario.steps + 1:
         print(f"amb-hil: warning: the bag holds samples 0-{samples - 1} completely, of 0-{scenario.steps}: the "
               f"metrics are of those {samples} ({scenario.steps + 1 - samples} not recorded: the run ended early, the "

@@ -110,12 +110,17 @@ def write_params(path: Path, scenario_file: Path, estimator: str, bag: Path, rec
 
 def graph_environment(domain: int | None = None) -> dict[str, str]:
     """The environment of the graph's processes: this one, on ROS domain `domain` (None: this
-    process's), with the project's Fast DDS profiles (config/dds/fastdds_profiles.xml: a 100 ms
-    writer heartbeat) unless a profiles file is set."""
+    process's), with the project's Fast DDS profiles unless a profiles file is set: while
+    ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST (amb-hil's default) config/dds/fastdds_profiles.xml
+    (shared memory and loopback UDP only, a 100 ms writer heartbeat), for a rig spread over hosts
+    config/dds/fastdds_network.xml (the heartbeat only). A profiles file of the user's replaces
+    the project's whole (docs/topics.md)."""
     env = dict(os.environ)
     if domain is not None:
         env["ROS_DOMAIN_ID"] = str(domain)
-    env.setdefault(FASTDDS_PROFILES_VARIABLE, str(repo_root() / "config" / "dds" / "fastdds_profiles.xml"))
+    local = env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST") == "LOCALHOST"
+    profile = "fastdds_profiles.xml" if local else "fastdds_network.xml"
+    env.setdefault(FASTDDS_PROFILES_VARIABLE, str(repo_root() / "config" / "dds" / profile))
     return env
 
 
@@ -180,8 +185,10 @@ class Graph:
             if e is exe:
                 if proc.poll() is None:
                     # SIGTERM, not SIGINT: a child still importing dies quietly; a running node
-                    # shuts down cleanly through its handler (the recorder closes its file)
+                    # shuts down cleanly through its handler (the recorder closes its file);
+                    # SIGCONT: a stopped child (SIGSTOP, a debugger let go) must run to end
                     proc.send_signal(signal.SIGTERM)
+                    proc.send_signal(signal.SIGCONT)
                 try:
                     return proc.wait(timeout=STOP_TIMEOUT_S)
                 except subprocess.TimeoutExpired:

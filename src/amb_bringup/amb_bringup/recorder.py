@@ -29,6 +29,7 @@ import importlib
 import time
 from pathlib import Path
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import Int64
 
@@ -43,6 +44,7 @@ from .bag import BagWriter, type_hash_string
 from .run_config import run_attachments, run_custom_data, scenario_steps
 
 DRAIN_IDLE_S = 0.3
+DIAGNOSTICS_PERIOD_S = 1.0
 DRAIN_MAX_S = 8.0       # inside the supervisor's stop timeout (graph_run.STOP_TIMEOUT_S)
 PROGRESS_PERIOD_S = 0.01
 
@@ -71,9 +73,15 @@ class RecorderNode(Node):
             qos = DIAGNOSTICS_QOS if topic == DIAGNOSTICS_TOPIC else RECORDER_QOS
             self.create_subscription(message_class(type_name), topic, self._callback(topic), qos, raw=True)
         self.per_sample = sample_topics(namespace, profile.sensor_topics, profile.uses_estimator)
+        # the plant's topics carry every sample in either mode (a free-running loop skips answers)
+        self.plant_topics = [full_name(namespace, t) for t in profile.sensor_topics]
         # per per-sample topic, the next step of the unbroken run 0, 1, 2, ... recorded on it
         self.next_step = dict.fromkeys(self.per_sample, 0)
         self.last_step = scenario_steps(scenario) if scenario else None
+        # per per-sample topic, which of the run's samples 0..last_step have a message in the bag
+        self.seen = {t: bytearray(self.last_step + 1) for t in self.per_sample} if self.last_step is not None else {}
+        self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
         self.command_topics = {full_name(namespace, t) for t in COMMAND_TOPICS}
         self._ready = False
         self.progress_pub = self.create_publisher(Int64, full_name(namespace, RECORDER_PROGRESS_TOPIC), GRAPH_QOS)
@@ -98,14 +106,14 @@ class RecorderNode(Node):
         self.publish_progress()
 
     def publish_progress(self) -> None:
-        """-2 until every publisher is discovered, then the last sample written on every
-        per-sample topic that has messages (-1: none yet): the end of the unbroken run of steps
+        """-2 until every publisher is discovered, then the last sample written on every topic
+        of the plant's that has messages (-1: none yet): the end of the unbroken run of steps
         0, 1, 2, ... on each, read from the messages' bytes (amb_ros.messages.sample_step), so
         messages of other steps (a re-published sample, a stray publisher's) do not count."""
         if not self.ready():
             self.progress_pub.publish(Int64(data=-2))
             return
-        active = [self.next_step[t] for t in self.per_sample if t in self.registered]
+        active = [self.next_step[t] for t in self.plant_topics if t in self.registered]
         self.progress_pub.publish(Int64(data=min(active) - 1 if active else -1))
 
     def _callback(self, topic: str):
@@ -117,14 +125,38 @@ class RecorderNode(Node):
                 self.registered.add(topic)
             now = time.time_ns()
             self.writer.write(topic, data, now, now)
-            if topic in self.next_step and sample_step(data) == self.next_step[topic]:
-                self.next_step[topic] += 1
+            if topic in self.next_step:
+                step = sample_step(data)
+                if step == self.next_step[topic]:
+                    self.next_step[topic] += 1
+                if topic in self.seen and step is not None and 0 <= step <= self.last_step:
+                    self.seen[topic][step] = 1
             self.last_message = time.monotonic()
         return on_message
 
+    def publish_diagnostics(self) -> None:
+        """Messages written per topic and, per per-sample topic with messages, the samples up to
+        the newest recorded one that have none: for the plant's topics the recorder's loss (a
+        free-running estimator's skipped samples have no estimate or command either)."""
+        status = DiagnosticStatus(name="recorder", hardware_id="bag")
+        values = {f"messages {t}": str(n) for t, n in sorted(self.writer.message_counts.items())}
+        missing = 0
+        for topic, flags in self.seen.items():
+            newest = flags.rfind(1)
+            if newest >= 0:
+                gaps = newest + 1 - flags.count(1, 0, newest + 1)
+                values[f"samples missing {topic}"] = str(gaps)
+                missing += gaps
+        status.level = DiagnosticStatus.WARN if missing else DiagnosticStatus.OK
+        status.message = f"{missing} samples missing" if missing else "ok"
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(msg)
+
     def complete(self) -> bool:
-        """Every per-sample topic with messages holds the run's samples up to its last."""
-        active = [self.next_step[t] for t in self.per_sample if t in self.registered]
+        """Every topic of the plant's with messages holds the run's samples up to its last."""
+        active = [self.next_step[t] for t in self.plant_topics if t in self.registered]
         return self.last_step is not None and bool(active) and min(active) > self.last_step
 
     def drain(self, executor) -> None:
@@ -141,6 +173,10 @@ class RecorderNode(Node):
                 break
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
+        self.publish_diagnostics()          # what was recorded, into the bag itself too
+        end = time.monotonic() + DRAIN_IDLE_S
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
 
     def close(self) -> None:
         self.writer.close()
