@@ -118,11 +118,22 @@ def assert_graph_run_equals_offline(scenario_file, bag, estimator):
         summary = make_reader(f).get_summary()
     counts = {summary.channels[i].topic: n for i, n in summary.statistics.channel_message_counts.items()}
     # beyond one message per sample, only the copies the nodes say they sent again
-    again = {node: int(last_diagnostics(bag, node).get(key, 0)) for node, key in
-             (("plant_sim", "stall re-publications"), ("estimator", "duplicate samples"),
-              ("controller", "duplicate estimates"))}
+    again = {node: sum(int(last_diagnostics(bag, node).get(key, 0)) for key in keys) for node, keys in
+             (("plant_sim", ["stall re-publications"]),
+              ("estimator", ["duplicate samples", "estimates sent again for a lost command"]),
+              ("controller", ["duplicate estimates"]))}
     for topic, n in counts.items():
         if topic.startswith("/amb/") and topic != "/amb/recorder/progress":
             node = {"/amb/state_estimate": "estimator", "/amb/voltage_command": "controller",
                     "/amb/current_reference": "controller"}.get(topic, "plant_sim")
             assert n == scenario.steps + 1 + again[node], (topic, n, again)
+
+
+def offline_beam_bag(tmp, duration: float, estimator: str):
+    """(scenario, bag): a shortened beam_voltage run offline (`amb-hil sim --out`), recorded in
+    the graph's bag layout."""
+    scenario_file = short_scenario(tmp, "beam_voltage", duration=duration, step_time=duration / 2)
+    bag = tmp / "offline.mcap"
+    proc = amb_hil("sim", scenario_file, "--estimator", estimator, "--out", bag)
+    assert proc.returncode == 0, proc.stderr
+    return scenario_file, bag

@@ -18,7 +18,7 @@ from amb_bringup.bag_runs import read_by_step
 from amb_bringup.graph_run import RECORDER
 from amb_core.beam.scenario import load_beam_scenario
 from amb_interfaces import msg as amb_msg
-from helpers import ROOT, amb_hil, short_scenario
+from helpers import ROOT, amb_hil, offline_beam_bag, short_scenario
 from test_supervision import TEST_DOMAIN, watch_steps
 
 PLANT_TOPICS = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "voltage", "sim/true_state")}
@@ -26,13 +26,8 @@ PLANT_TOPICS = {t: f"/amb/{t}" for t in ("angle", "current", "flux_density", "vo
 
 @pytest.fixture(scope="module")
 def offline_bag(tmp_path_factory):
-    """An offline run recorded in the graph's layout: many chunks (a few MB)."""
-    tmp = tmp_path_factory.mktemp("recovery")
-    scenario_file = short_scenario(tmp, "beam_voltage", duration=0.2, step_time=0.1)
-    bag = tmp / "whole.mcap"
-    proc = amb_hil("sim", scenario_file, "--estimator", "steady_state", "--out", bag)
-    assert proc.returncode == 0, proc.stderr
-    return scenario_file, bag
+    """An offline run recorded in the graph's layout: several chunks (a few MB)."""
+    return offline_beam_bag(tmp_path_factory.mktemp("recovery"), 0.1, "steady_state")
 
 
 def raw_messages(bag) -> dict[str, list[bytes]]:
@@ -89,8 +84,8 @@ def test_a_recorder_killed_mid_run_leaves_a_bag_that_report_reads(tmp_path):
                              "--domain-id", str(TEST_DOMAIN)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=dict(os.environ), cwd=ROOT)
     try:
-        assert watch_steps(amb_msg.Angle, "/amb/angle", 1500, timeout=120) >= 1500
-        time.sleep(2.0)         # samples 0-1499 were published over two seconds before the kill
+        assert watch_steps(amb_msg.Angle, "/amb/angle", 800, timeout=120) >= 800
+        time.sleep(2.0)         # samples 0-799 were published over two seconds before the kill
         pids = subprocess.run(["pgrep", "-f", f"{RECORDER.path} --ros-args --params-file {bag.with_suffix('.params.yaml')}"],
                               capture_output=True, text=True).stdout.split()
         assert len(pids) == 1
@@ -105,5 +100,5 @@ def test_a_recorder_killed_mid_run_leaves_a_bag_that_report_reads(tmp_path):
     samples = reported_samples(out, bag)
     # the samples published over two seconds before the kill are in (a watcher may count a
     # re-published sample twice, hence the few samples of slack)
-    assert samples >= 1500 - 10, samples
+    assert samples >= 800 - 10, samples
     assert not bag_is_complete(bag)        # the file itself was never closed

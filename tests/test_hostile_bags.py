@@ -105,13 +105,8 @@ def test_an_output_path_that_is_a_link_or_an_existing_file_is_refused(tmp_path):
 @pytest.fixture(scope="module")
 def offline_run(tmp_path_factory):
     """A short offline beam run recorded in the graph's bag layout."""
-    from helpers import amb_hil, short_scenario
-    tmp = tmp_path_factory.mktemp("bags")
-    scenario_file = short_scenario(tmp, "beam_voltage", duration=0.004, step_time=0.002)
-    bag = tmp / "offline.mcap"
-    proc = amb_hil("sim", scenario_file, "--estimator", "ekf_saturation", "--out", bag)
-    assert proc.returncode == 0, proc.stderr
-    return scenario_file, bag
+    from helpers import offline_beam_bag
+    return offline_beam_bag(tmp_path_factory.mktemp("bags"), 0.004, "ekf_saturation")
 
 
 def copy_without(bag, out, topic):

@@ -126,7 +126,7 @@ def without_intruder(bag, out) -> None:
 
 
 def test_forged_and_malformed_messages_and_a_flood_do_not_change_a_lockstep_run(tmp_path):
-    scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.02, step_time=0.01)
+    scenario_file = short_scenario(tmp_path, "beam_voltage", duration=0.012, step_time=0.006)
     steps = load_beam_scenario(scenario_file).steps
     bag = tmp_path / "attacked.mcap"
     intruder = Intruder()

@@ -97,6 +97,7 @@ def test_a_lockstep_run_whose_plant_stops_is_ended_naming_it(tmp_path):
         scenario_file, "ekf_saturation", bag, timeout_s=300, domain=TEST_DOMAIN, stall_s=3.0)))
     worker.start()
     assert watch_steps(amb_msg.Angle, "/amb/angle", 300) >= 300
+    time.sleep(1.5)     # the plant has reported a sample on /diagnostics (once a second): the stall time applies
     pids = subprocess.run(["pgrep", "-f", f"{PLANT.path} --ros-args --params-file {bag.with_suffix('.params.yaml')}"],
                           capture_output=True, text=True).stdout.split()
     assert len(pids) == 1
