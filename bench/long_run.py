@@ -2,11 +2,12 @@
 keeps up?
 
 `amb-hil run` of beam_voltage (ekf_saturation) free-running at 1 kHz for WALL_S seconds of wall
-time (default 120), ordinary scheduling. Prints the plant's share of commands on time and, per
+time (default 120), ordinary scheduling and then SCHED_FIFO (`--realtime-priority 50`). Prints the plant's share of commands on time and, per
 topic, the samples that were published but are not in the bag: every plant topic carries every
 sample, the estimate topic as many as the estimator says it sent (its `estimates` counter).
 
-    python bench/long_run.py [WALL_S]      (inside the environment; ./amb-hil bench runs it with the default)
+    python bench/long_run.py [WALL_S] [PRIORITY ...]   (inside the environment; ./amb-hil bench runs it with
+                                                        the defaults: 120 s, priorities 0 and 50)
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 PLANT_TOPICS = ("angle", "current", "flux_density", "voltage", "sim/true_state")
 
 
-def main(wall_s: float) -> None:
+def main(wall_s: float, priority: int) -> None:
     source = ROOT / "config" / "scenarios" / "beam_voltage.yaml"
     doc = yaml.safe_load(source.read_text())
     for key in ("rig", "setups"):
@@ -40,13 +41,14 @@ def main(wall_s: float) -> None:
         scenario = Path(tmp) / "long_run.yaml"
         scenario.write_text(yaml.safe_dump(doc))
         bag = Path(tmp) / "long.mcap"
-        run = run_graph(scenario, "ekf_saturation", bag, timeout_s=wall_s * 3 + 120, rate_hz=RATE_HZ)
+        run = run_graph(scenario, "ekf_saturation", bag, timeout_s=wall_s * 3 + 120, rate_hz=RATE_HZ,
+                        realtime_priority=priority)
         plant = last_diagnostics(bag, "plant_sim")
         estimator = last_diagnostics(bag, "estimator")
         steps = int(plant.get("last_step", "0"))
         data = read_by_step(bag, {t: f"/amb/{t}" for t in (*PLANT_TOPICS, "state_estimate")})
-    print(f"free-running at {RATE_HZ:g} Hz for {wall_s:g} s of wall time ({steps + 1} samples), ordinary scheduling: "
-          f"{run.failure or 'completed'}")
+    print(f"free-running at {RATE_HZ:g} Hz for {wall_s:g} s of wall time ({steps + 1} samples), scheduling "
+          f"{plant.get('scheduling', '?')}: {run.failure or 'completed'}")
     print(f"  plant: on time {float(plant.get('on_time_share', 'nan')):.1%} of {plant.get('ticks', '?')} ticks, "
           f"late {plant.get('late', '?')}, missing {plant.get('missing', '?')}, safe-command ticks "
           f"{plant.get('safe_command_ticks', '?')}")
@@ -59,4 +61,6 @@ def main(wall_s: float) -> None:
 
 
 if __name__ == "__main__":
-    main(float(sys.argv[1]) if len(sys.argv) > 1 else 120.0)
+    wall = float(sys.argv[1]) if len(sys.argv) > 1 else 120.0
+    for p in [int(a) for a in sys.argv[2:]] or [0, 50]:
+        main(wall, p)
