@@ -168,3 +168,11 @@ def test_a_number_in_exponent_notation_without_a_sign_reads_as_a_number(tmp_path
     assert "duration: 1e0" in path.read_text()
     assert yaml.safe_load(path.read_text())["duration"] == "1e0"      # what PyYAML makes of it
     assert load_beam_scenario(path).duration == 1.0
+
+
+def test_a_free_running_rate_that_is_not_a_positive_number_is_refused_with_one_line():
+    scenario = CONFIG / "scenarios" / "beam_voltage.yaml"
+    for rate in ("0", "-5", "inf"):
+        proc = amb_hil("run", scenario, "--free-running", rate)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1 and "--free-running: must be a positive rate" in lines[0], proc.stderr

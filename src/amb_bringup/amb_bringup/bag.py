@@ -361,12 +361,14 @@ class BagWriter:
             raise RuntimeError(f"{self._path}: bag is closed")
 
     def add_topic(self, topic: str, type_name: str, *, qos_profiles: Iterable[Any] = (),
-                  type_hash: Any = "") -> None:
+                  type_hash: Any = "", definition: str | None = None) -> None:
         """Register a topic: its Schema (once per type) and its Channel.
 
         ``qos_profiles``: the offered QoS of the topic's publishers (rclpy QoSProfile objects,
-        TopicEndpointInfo objects or dicts); ``type_hash``: 'RIHS01_...' or rclpy's TypeHash.
-        Adding a topic again with the same type does nothing; with another type it is an error.
+        TopicEndpointInfo objects or dicts); ``type_hash``: 'RIHS01_...' or rclpy's TypeHash;
+        ``definition``: the schema text as another bag recorded it (default: built from the
+        installed .msg files). Adding a topic again with the same type does nothing; with
+        another type it is an error.
         """
         full_type = full_type_name(type_name)
         qos = _qos_dicts(qos_profiles)
@@ -380,7 +382,7 @@ class BagWriter:
                 return
             schema_id = self._schema_ids.get(full_type)
             if schema_id is None:
-                definition = message_definition(full_type)
+                definition = message_definition(full_type) if definition is None else definition
                 schema_id = self._writer.register_schema(
                     name=full_type, encoding=SCHEMA_ENCODING, data=definition.encode("utf-8"))
                 self._schema_ids[full_type] = schema_id

@@ -1,7 +1,7 @@
 """Bags that were not closed: salvage a truncated or unfinalized .mcap up to its last complete
 record, and find the .mcap of a rosbag2 directory.
 
-Guarantees: `recover_bag` never raises on damaged input; it writes a finalized bag (summary,
+Guarantees: `recover_bag` never raises on damaged input (only when it cannot write); it writes a finalized bag (summary,
 statistics, rosbag2 metadata record with the original custom data) of every schema, channel,
 message, attachment and metadata record that lies in the source before the first incomplete or
 corrupt record. `readable_bag` hands readers a bag they can open: the file itself when it is
@@ -11,6 +11,7 @@ crash of it loses at most its last second.
 """
 from __future__ import annotations
 
+import os
 import struct
 import sys
 import tempfile
@@ -51,7 +52,7 @@ def bag_is_complete(path: Path) -> bool:
         return False
 
 
-def _qos_dicts(channel: Channel) -> list:
+def _recorded_qos(channel: Channel) -> list:
     try:
         loaded = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "") or "[]")
     except yaml.YAMLError:
@@ -72,6 +73,11 @@ def recover_bag(source: Path, out: Path) -> Recovery:
     Returns
     -------
     Recovery
+
+    Raises
+    ------
+    OSError
+        If `out` cannot be written (damage in `source` never raises: the copy ends there).
     """
     total = source.stat().st_size
     schemas: dict[int, Schema] = {}
@@ -108,12 +114,15 @@ def recover_bag(source: Path, out: Path) -> Recovery:
                     if schema is None:
                         continue
                     if record.channel_id not in topics_added:
-                        writer.add_topic(channel.topic, schema.name, qos_profiles=_qos_dicts(channel),
-                                         type_hash=channel.metadata.get("topic_type_hash", ""))
+                        writer.add_topic(channel.topic, schema.name, qos_profiles=_recorded_qos(channel),
+                                         type_hash=channel.metadata.get("topic_type_hash", ""),
+                                         definition=bytes(schema.data).decode("utf-8", "replace"))
                         topics_added.add(record.channel_id)
                     writer.write(channel.topic, record.data, record.log_time, record.publish_time)
                     messages += 1
-        except DAMAGE as exc:
+        except Exception as exc:    # noqa: BLE001  whatever damaged bytes make a reader raise: mcap's
+            # errors, struct's, a decompressor's own (lz4: RuntimeError, zstd: ZstdError); the copy
+            # ends there, and stopped_by says why
             stopped_by = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
     if writer is None:
         writer = BagWriter(out, custom_data=custom)
@@ -160,11 +169,16 @@ def main(args) -> int:
     source = mcap_of(Path(args.bag))
     if not source.is_file():
         raise ConfigError(str(source), "BAG", "no such file")
-    out = checked_output_path(Path(args.out) if args.out else source.with_name(source.stem + ".recovered.mcap"),
-                              "-o", args.force)
-    if out.resolve() == source.resolve():
+    out = Path(args.out) if args.out else source.with_name(source.stem + ".recovered.mcap")
+    if out.suffix != ".mcap":
+        raise ConfigError("<command line>", "-o", f"{out}: a bag's name ends in .mcap")
+    if out.exists() and os.path.samefile(out, source):
         raise ConfigError("<command line>", "-o", "the recovered copy cannot replace the bag it is read from")
-    rec = recover_bag(source, out)
+    checked_output_path(out, "-o", args.force)
+    try:
+        rec = recover_bag(source, out)
+    except OSError as exc:
+        raise ConfigError(str(out), "-o", f"cannot write the copy ({exc.strerror})") from None
     state = f"stopped at a damaged or incomplete record ({rec.stopped_by})" if rec.stopped_by else "read to its end"
     print(f"{out}: {rec.messages} messages recovered from {rec.bytes_read} of {rec.bytes_total} bytes of {source}; {state}")
     return 0

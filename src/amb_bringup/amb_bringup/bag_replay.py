@@ -25,10 +25,10 @@ from .tables import format_table
 
 
 def main(args) -> int:
-    bag = Path(args.bag)
-    with restored_run(bag) as (bag, scenario_file, recorded):
+    named = Path(args.bag)       # the user's bag, named in errors (`bag` may be a recovered copy)
+    with restored_run(named) as (bag, scenario_file, recorded):
         if recorded is None:
-            raise ConfigError(str(bag), "BAG", "a bearing run: its controllers observe what they need themselves, "
+            raise ConfigError(str(named), "BAG", "a bearing run: its controllers observe what they need themselves, "
                                                "there is no estimator to replay")
         scenario = load_beam_scenario(scenario_file)
         for name in args.estimator:
@@ -38,10 +38,10 @@ def main(args) -> int:
             run = bag_to_run(bag, scenario, design, recorded)
             free_running = last_diagnostics(bag, "plant_sim").get("mode") == "free_running"
         except BAG_READ_ERRORS as exc:
-            raise ConfigError(str(bag), "BAG", f"cannot read the run back ({exc})") from None
+            raise ConfigError(str(named), "BAG", f"cannot read the run back ({exc})") from None
         if np.all(np.isnan(run.command)):
             topic = full_name(DEFAULT_NAMESPACE, command_spec(scenario.amplifier).topic)
-            raise ConfigError(str(args.bag), topic, "no command recorded: an estimator cannot be replayed without the "
+            raise ConfigError(str(named), topic, "no command recorded: an estimator cannot be replayed without the "
                                                     "commands the plant was given")
     runs = [run] + [dataclasses.replace(run, estimator=f"{name} (replay)",
                                         estimate=replay_estimator(name, design, scenario.amplifier, run.measurement,

@@ -159,7 +159,8 @@ def restore_scenario(bag: Path, into: Path) -> Path:
     for key in ("rig", "setups"):
         if key in doc:
             doc[key] = beside(str(doc[key]))
-    for axis in (doc.get("axes") or {}).values():
+    axes = doc.get("axes") or {}
+    for axis in (axes.values() if isinstance(axes, dict) else ()):
         if isinstance(axis, dict) and "rig" in axis:
             axis["rig"] = beside(str(axis["rig"]))
     return write_new_file(into, name, yaml.safe_dump(doc, sort_keys=False).encode())
@@ -186,6 +187,10 @@ def restored_run(bag: Path):
             estimator = recorded_estimator(readable) if profile_class(scenario_file).uses_estimator else None
         except BAG_READ_ERRORS as exc:
             raise ConfigError(str(bag), "BAG", f"not a readable MCAP file ({exc})") from None
+        except ConfigError as exc:      # name the user's bag, not a recovered copy of it
+            if exc.file != str(readable):
+                raise
+            raise ConfigError(str(bag), exc.key, exc.reason) from None
         yield readable, scenario_file, estimator
 
 

@@ -46,16 +46,17 @@ def domain_in_use(domain: int) -> bool:
 
 
 def lease_directory() -> Path:
-    """A directory of this user's alone for the lease files (never a link, never shared)."""
-    base = Path(os.environ.get("XDG_RUNTIME_DIR") or tempfile.gettempdir())
-    path = base / f"amb-hil-domains-{os.getuid()}"
+    """A directory of this user's alone for the lease files (never a link, never shared), at one
+    place for every session of the user (the system's temporary directory)."""
+    path = Path(tempfile.gettempdir()) / f"amb-hil-domains-{os.getuid()}"
     try:
         path.mkdir(mode=0o700, exist_ok=True)
         info = os.lstat(path)
     except OSError as exc:
         raise ConfigError(str(path), "domain lease", f"cannot use the lease directory ({exc.strerror})") from None
-    if not stat.S_ISDIR(info.st_mode) or info.st_uid != os.getuid():
-        raise ConfigError(str(path), "domain lease", "not a directory of this user (refusing a link or another's folder)")
+    if not stat.S_ISDIR(info.st_mode) or info.st_uid != os.getuid() or info.st_mode & 0o077:
+        raise ConfigError(str(path), "domain lease", "not a private directory of this user (refusing a link, "
+                                                     "another's folder or one others may write)")
     return path
 
 
@@ -80,12 +81,20 @@ class DomainLease:
 
 
 def _try_lock(directory: Path, domain: int) -> int | None:
-    fd = os.open(directory / f"{domain}.lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
+    """The descriptor holding the domain's lock, or None if another process holds it."""
+    path = directory / f"{domain}.lock"
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
+    except OSError as exc:
+        raise ConfigError(str(path), "domain lease", f"cannot open the lease file ({exc.strerror})") from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
         os.close(fd)
         return None
+    except OSError as exc:
+        os.close(fd)
+        raise ConfigError(str(path), "domain lease", f"cannot lock the lease file ({exc.strerror})") from None
     return fd
 
 

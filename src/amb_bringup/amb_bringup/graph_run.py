@@ -11,6 +11,7 @@ and the exit status says why.
 """
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -27,6 +28,7 @@ from amb_core.beam.scenario import load_beam_scenario
 from amb_core.config import ConfigError
 from amb_core.hybrid.scenario import load_bearing_scenario
 from amb_core.timing import STALE_SAMPLES
+from amb_ros.node_main import STOP_SIGNALS
 from amb_ros.profiles import profile_class
 from amb_ros.scheduling import realtime_priority_problem, recorder_niceness, supervisor_priority, tick_spin_problem
 from amb_ros.topics import DEFAULT_NAMESPACE
@@ -132,28 +134,32 @@ class StopSignal(Exception):
         self.signum = signum
 
 
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-
-
 class stop_on_signals:
     """While the block runs, SIGINT (unless ignored before), SIGTERM and SIGHUP raise StopSignal
-    in it, once; afterwards each signal's handler is what it was. Outside the main thread
-    (where Python cannot take signals) it does nothing."""
+    in it, once; after `hold()` (the graph is being stopped) a signal is only kept in
+    `held`; afterwards each signal's handler is what it was. Outside the main thread (where
+    Python cannot take signals) it does nothing."""
 
     def __enter__(self):
         self.previous = {}
+        self.held = 0
         if threading.current_thread() is not threading.main_thread():
             return self
 
         def raise_stop(signum, _frame):
-            for s in self.previous:             # a second signal while the graph stops is ignored
-                signal.signal(s, signal.SIG_IGN)
+            self.hold()                         # a second signal while the graph stops is kept, not raised
             raise StopSignal(signum)
         for s in STOP_SIGNALS:
             if signal.getsignal(s) is signal.SIG_IGN and s == signal.SIGINT:
                 continue    # a script that ignores SIGINT for this run (a background job) keeps it so
             self.previous[s] = signal.signal(s, raise_stop)
         return self
+
+    def hold(self) -> None:
+        def keep(signum, _frame):
+            self.held = self.held or signum
+        for s in self.previous:
+            signal.signal(s, keep)
 
     def __exit__(self, *exc):
         for s, handler in self.previous.items():
@@ -233,7 +239,7 @@ def run_graph(scenario_file: Path, estimator: str | None, bag: Path, timeout_s: 
         failure, code, signum = "", 0, 0
         watch = None
         try:
-            with stop_on_signals():
+            with stop_on_signals() as signals:
                 try:
                     watch = GraphWatch(lease.domain, stall_s)
                     for exe in (RECORDER, ESTIMATOR, CONTROLLER, PLANT):
@@ -243,7 +249,11 @@ def run_graph(scenario_file: Path, estimator: str | None, bag: Path, timeout_s: 
                 except StopSignal as stop:
                     failure, signum = f"stopped by {stop}", stop.signum
                 finally:
+                    signals.hold()      # the graph is stopped whole, whatever signal comes now
                     graph.stop_all()
+                if signals.held and not signum:
+                    signum = signals.held
+                    failure = failure or f"stopped by {signal.Signals(signum).name}"
         finally:
             if watch is not None:
                 watch.close()
@@ -288,6 +298,8 @@ def graph_arguments(args):
     problem = realtime_priority_problem(args.realtime_priority)
     if problem:
         raise ConfigError("<command line>", "--realtime-priority", problem)
+    if args.free_running is not None and not (math.isfinite(args.free_running) and args.free_running > 0):
+        raise ConfigError("<command line>", "--free-running", f"must be a positive rate in Hz, got {args.free_running:g}")
     if args.tick_spin:
         if args.free_running is None:
             raise ConfigError("<command line>", "--tick-spin", "needs --free-running")
@@ -330,5 +342,11 @@ def main(args) -> int:
         if late:
             print(f"where the {len(late)} samples whose command missed the next tick lost the time:\n"
                   f"{format_stages(stages(traces, only=late))}\n")
-    with readable_bag(bag) as readable:
-        return report_bag(readable, scenario_file, estimator, args.plot, failure, shown=bag)
+    try:
+        with readable_bag(bag) as readable:
+            return report_bag(readable, scenario_file, estimator, args.plot, failure, shown=bag)
+    except ConfigError as exc:
+        if not failure:
+            raise
+        print(f"amb-hil: cannot read the run back: {exc}", file=sys.stderr)     # the run's failure decides
+        return 1

@@ -75,8 +75,6 @@ class RecorderNode(Node):
         self.per_sample = sample_topics(namespace, profile.sensor_topics, profile.uses_estimator)
         # the plant's topics carry every sample in either mode (a free-running loop skips answers)
         self.plant_topics = [full_name(namespace, t) for t in profile.sensor_topics]
-        # per per-sample topic, the next step of the unbroken run 0, 1, 2, ... recorded on it
-        self.next_step = dict.fromkeys(self.per_sample, 0)
         self.last_step = scenario_steps(scenario) if scenario else None
         # per per-sample topic, which of the run's samples 0..last_step have a message in the bag
         self.seen = {t: bytearray(self.last_step + 1) for t in self.per_sample} if self.last_step is not None else {}
@@ -106,15 +104,20 @@ class RecorderNode(Node):
         self.publish_progress()
 
     def publish_progress(self) -> None:
-        """-2 until every publisher is discovered, then the last sample written on every topic
-        of the plant's that has messages (-1: none yet): the end of the unbroken run of steps
-        0, 1, 2, ... on each, read from the messages' bytes (amb_ros.messages.sample_step), so
-        messages of other steps (a re-published sample, a stray publisher's) do not count."""
+        """-2 until every publisher is discovered, then the newest sample written on every
+        topic of the plant's that has messages (-1: none yet), by the steps read from the
+        messages' bytes (amb_ros.messages.sample_step; steps outside the run do not count). A
+        sample lost on the way leaves a gap behind, not a stall: the plant's back-pressure
+        goes on from the newest."""
         if not self.ready():
             self.progress_pub.publish(Int64(data=-2))
             return
-        active = [self.next_step[t] for t in self.plant_topics if t in self.registered]
-        self.progress_pub.publish(Int64(data=min(active) - 1 if active else -1))
+        self.progress_pub.publish(Int64(data=self.newest_recorded()))
+
+    def newest_recorded(self) -> int:
+        """The newest sample with a message on every topic of the plant's that has messages."""
+        active = [self.seen[t].rfind(1) for t in self.plant_topics if t in self.registered and t in self.seen]
+        return min(active) if active else -1
 
     def _callback(self, topic: str):
         def on_message(data: bytes) -> None:
@@ -125,12 +128,11 @@ class RecorderNode(Node):
                 self.registered.add(topic)
             now = time.time_ns()
             self.writer.write(topic, data, now, now)
-            if topic in self.next_step:
+            flags = self.seen.get(topic)
+            if flags is not None:
                 step = sample_step(data)
-                if step == self.next_step[topic]:
-                    self.next_step[topic] += 1
-                if topic in self.seen and step is not None and 0 <= step <= self.last_step:
-                    self.seen[topic][step] = 1
+                if step is not None and 0 <= step <= self.last_step:
+                    flags[step] = 1
             self.last_message = time.monotonic()
         return on_message
 
@@ -155,9 +157,8 @@ class RecorderNode(Node):
         self.diag_pub.publish(msg)
 
     def complete(self) -> bool:
-        """Every topic of the plant's with messages holds the run's samples up to its last."""
-        active = [self.next_step[t] for t in self.plant_topics if t in self.registered]
-        return self.last_step is not None and bool(active) and min(active) > self.last_step
+        """Every topic of the plant's with messages holds the run's last sample."""
+        return self.last_step is not None and self.newest_recorded() >= self.last_step
 
     def drain(self, executor) -> None:
         """Take what is still in flight: spin until DRAIN_IDLE_S after every sample of the run

@@ -37,7 +37,8 @@ def config_file_name(bag: Path, attachment_name: str) -> str | None:
     ------
     ConfigError
         For a name under ``config/`` that is not a single plain file name: an absolute path,
-        ``..``, a further separator, a leading dot, a control character, or over 255 bytes.
+        ``..``, a further separator, a leading dot, a character that is not printable, or
+        over 255 bytes.
     """
     if not attachment_name.startswith(CONFIG_PREFIX):
         return None
@@ -49,8 +50,8 @@ def config_file_name(bag: Path, attachment_name: str) -> str | None:
         problem = "a path, not a file name"
     elif name.startswith("."):
         problem = "a name starting with a dot"
-    elif any(ord(c) < 32 or ord(c) == 127 for c in name):
-        problem = "a control character in the name"
+    elif not name.isprintable():
+        problem = "a control or formatting character in the name"
     elif len(name.encode("utf-8", "surrogateescape")) > MAX_NAME_BYTES:
         problem = f"a name longer than {MAX_NAME_BYTES} bytes"
     if problem:

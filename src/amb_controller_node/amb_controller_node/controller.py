@@ -155,8 +155,8 @@ class ControllerNode(GraphNode):
         self.input_came()
         kind = self.loop.INPUT_KIND
         verdict = self.admit(k, self.next_step, kind)
-        if verdict == StepWindow.REPEAT and complete and not self.answer_again(k, self.pub, f"duplicate {kind}"):
-            self.reject(kind, f"step {k} was never answered (next {self.next_step})", "past-step")
+        if verdict == StepWindow.REPEAT and complete:     # the step answered last: its answer is remembered
+            self.answer_again(k, self.pub, f"duplicate {kind}")
         return verdict == StepWindow.NEW
 
     def answer(self, k: int, msg) -> None:

@@ -120,10 +120,11 @@ class StepWindow:
     Free-running: the expected step and later ones are new input up to the newest step the wall
     clock allows, ``k0 + rate_hz (t - t0) + margin``, where ``(k0, t0)`` is the first input
     taken (its step and its time of arrival) and the margin is the larger of
-    FUTURE_MARGIN_SAMPLES and FUTURE_MARGIN_S of samples. A real plant never exceeds that bound:
-    its ticks follow the wall clock from the moment its first sample was answered, which is
-    after every loop node received that sample. The anchor is set once, so no sequence of
-    accepted messages can ratchet the bound forward.
+    FUTURE_MARGIN_SAMPLES and FUTURE_MARGIN_S of samples; the first input itself must lie within
+    the margin of the expected step (a run starts at sample 0, before which its nodes start). A
+    real plant never exceeds that bound: its ticks follow the wall clock from the moment its
+    first sample was answered, which is after every loop node received that sample. The anchor
+    is set once, so no sequence of accepted messages can ratchet the bound forward.
 
     Parameters
     ----------
@@ -156,7 +157,9 @@ class StepWindow:
         if self.rate_hz is None:
             return self.NEW if step == expected else self.FUTURE
         newest = self.newest_allowed(now)
-        return self.NEW if newest is None or step <= newest else self.FUTURE
+        if newest is None:
+            newest = expected + self.margin
+        return self.NEW if step <= newest else self.FUTURE
 
     def taken(self, step: int, now: float) -> None:
         """An input of sample `step` was taken at `now`: the first one anchors the window."""

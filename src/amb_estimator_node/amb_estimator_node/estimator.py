@@ -156,11 +156,18 @@ class EstimatorNode(GraphNode):
         if not complete:
             return
         newest = max(complete)
-        for k in range(self.next_step, newest):
-            if k > 0 and not self.predicted:
-                self.estimator.predict(self.newest_command(k - 1), measured=False)
-            self.estimator.skip()
-            self.predicted = False
+        if newest - self.next_step > self.estimator.max_skipped:
+            # the filter would restart from `newest` anyway: no need to step over every sample
+            self.estimator.reset(f"{newest - self.next_step} samples without a measurement "
+                                 f"(at most {self.estimator.max_skipped})")
+            self.newest_command(newest - 1)
+        else:
+            for k in range(self.next_step, newest):
+                if k > 0 and not self.predicted:
+                    self.estimator.predict(self.newest_command(k - 1), measured=False)
+                self.estimator.skip()
+                self.predicted = False
+        self.predicted = False
         self.counts["skipped samples"] += newest - self.next_step
         self.next_step = newest
         for store in (self.angles, self.currents):

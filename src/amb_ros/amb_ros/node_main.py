@@ -5,7 +5,7 @@ Guarantees: SIGINT, SIGTERM and SIGHUP end the loop cleanly: the node's `drain()
 process exits with the node's exit code. A configuration error prints one line and exits with
 status 2. A thread of the node that dies of an exception ends the node: one line naming the
 thread and the exception, then the traceback, and exit status EXIT_THREAD_DIED. The events
-executor is the one chosen for its throughput (docs/design.md).
+executor runs the lockstep ring faster than the single-threaded one (docs/performance.md).
 """
 from __future__ import annotations
 

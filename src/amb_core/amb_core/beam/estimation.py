@@ -252,8 +252,9 @@ class GuardedEstimator:
     correction raises one of FILTER_FAULTS, when a correction's state or covariance is not
     finite, and when more than max_skipped_samples(design) consecutive samples went without a
     measurement. Until the filter is made again, predict and skip do nothing and correct makes it.
-    A correction that fails returns None: that sample has no estimate (the controller then holds
-    its safe command, docs/topics.md). On every sample that does not fail, the arithmetic is
+    A correction that fails returns None: that sample has no estimate (lockstep: the plant's
+    re-publication of the sample restarts the filter; free-running: the controller's estimate
+    timeout and the plant's command age send the safe command meanwhile, docs/topics.md). On every sample that does not fail, the arithmetic is
     BeamEstimator's, so a run without faults equals one with BeamEstimator.
 
     Parameters
