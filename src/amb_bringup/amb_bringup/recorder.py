@@ -78,6 +78,7 @@ class RecorderNode(Node):
         self.last_step = scenario_steps(scenario) if scenario else None
         # per per-sample topic, which of the run's samples 0..last_step have a message in the bag
         self.seen = {t: bytearray(self.last_step + 1) for t in self.per_sample} if self.last_step is not None else {}
+        self.newest = dict.fromkeys(self.seen, -1)      # per topic, the newest of those samples
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
         self.command_topics = {full_name(namespace, t) for t in COMMAND_TOPICS}
@@ -116,7 +117,7 @@ class RecorderNode(Node):
 
     def newest_recorded(self) -> int:
         """The newest sample with a message on every topic of the plant's that has messages."""
-        active = [self.seen[t].rfind(1) for t in self.plant_topics if t in self.registered and t in self.seen]
+        active = [self.newest[t] for t in self.plant_topics if t in self.registered and t in self.newest]
         return min(active) if active else -1
 
     def _callback(self, topic: str):
@@ -133,6 +134,7 @@ class RecorderNode(Node):
                 step = sample_step(data)
                 if step is not None and 0 <= step <= self.last_step:
                     flags[step] = 1
+                    self.newest[topic] = max(self.newest[topic], step)
             self.last_message = time.monotonic()
         return on_message
 
@@ -144,7 +146,7 @@ class RecorderNode(Node):
         values = {f"messages {t}": str(n) for t, n in sorted(self.writer.message_counts.items())}
         missing = 0
         for topic, flags in self.seen.items():
-            newest = flags.rfind(1)
+            newest = self.newest[topic]
             if newest >= 0:
                 gaps = newest + 1 - flags.count(1, 0, newest + 1)
                 values[f"samples missing {topic}"] = str(gaps)

@@ -156,10 +156,7 @@ class EstimatorNode(GraphNode):
         if not complete:
             return
         newest = max(complete)
-        if newest - self.next_step > self.estimator.max_skipped:
-            # the filter would restart from `newest` anyway: no need to step over every sample
-            self.estimator.reset(f"{newest - self.next_step} samples without a measurement "
-                                 f"(at most {self.estimator.max_skipped})")
+        if self.estimator.restart_if_too_long(newest - self.next_step):
             self.newest_command(newest - 1)
         else:
             for k in range(self.next_step, newest):

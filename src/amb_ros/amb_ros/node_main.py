@@ -4,8 +4,8 @@ Guarantees: SIGINT, SIGTERM and SIGHUP end the loop cleanly: the node's `drain()
 `close()` run (the recorder takes what is still in flight and finishes its file) and the
 process exits with the node's exit code. A configuration error prints one line and exits with
 status 2. A thread of the node that dies of an exception ends the node: one line naming the
-thread and the exception, then the traceback, and exit status EXIT_THREAD_DIED. The events
-executor runs the lockstep ring faster than the single-threaded one (docs/performance.md).
+thread and the exception, then the traceback, and exit status EXIT_THREAD_DIED. Callbacks run
+on rclpy's events executor.
 """
 from __future__ import annotations
 

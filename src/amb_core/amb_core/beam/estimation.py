@@ -291,14 +291,22 @@ class GuardedEstimator:
         except FILTER_FAULTS as exc:
             self.reset(f"prediction: {exc}")
 
+    def restart_if_too_long(self, samples: int) -> bool:
+        """Whether `samples` consecutive samples without a measurement, coming now, pass the
+        bound; if so the filter restarts from the next measurement at once (no need to step over
+        each of them)."""
+        if self.skipped + samples <= self.max_skipped:
+            return False
+        self.reset(f"{self.skipped + samples} samples without a measurement (at most {self.max_skipped})")
+        return True
+
     def skip(self) -> None:
         """This sample has no measurement (after predict(..., measured=False))."""
         if self.filter is None:
             return
-        self.skipped += 1
-        if self.skipped > self.max_skipped:
-            self.reset(f"{self.skipped} samples without a measurement (at most {self.max_skipped})")
+        if self.restart_if_too_long(1):
             return
+        self.skipped += 1
         try:
             self.filter.skip()
         except FILTER_FAULTS as exc:
